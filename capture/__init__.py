@@ -1,0 +1,42 @@
+"""capture: cameras, rigs, captures and the canonical capture folder.
+
+The first stage: it imports no other eigenbody package.
+"""
+
+from ._atomic import atomic_output_dir, atomic_write_text, read_json
+from ._camera import Camera, Rig
+from ._capture import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    Capture,
+    Frame,
+    read_capture,
+    read_image,
+    read_mask,
+    write_capture,
+)
+from ._errors import EigenbodyError
+from ._parts import JOINTS, MIRROR_JOINT, MIRROR_PART, PART_IDS, PARTS, UNASSIGNED
+
+__all__ = [
+    "EigenbodyError",
+    "Camera",
+    "Rig",
+    "Frame",
+    "Capture",
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "read_capture",
+    "write_capture",
+    "read_mask",
+    "read_image",
+    "atomic_output_dir",
+    "atomic_write_text",
+    "read_json",
+    "PARTS",
+    "PART_IDS",
+    "UNASSIGNED",
+    "JOINTS",
+    "MIRROR_PART",
+    "MIRROR_JOINT",
+]

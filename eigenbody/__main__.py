@@ -1,0 +1,3 @@
+from eigenbody.cli import main
+
+raise SystemExit(main())

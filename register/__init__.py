@@ -1,0 +1,3 @@
+"""register stage (see README)."""
+
+__all__: list[str] = []

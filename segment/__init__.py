@@ -1,0 +1,3 @@
+"""segment stage (see README)."""
+
+__all__: list[str] = []

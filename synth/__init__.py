@@ -1,0 +1,3 @@
+"""synth stage (see README)."""
+
+__all__: list[str] = []
