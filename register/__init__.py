@@ -1,3 +1,5 @@
-"""register stage (see README)."""
+"""register: probabilistic registration of chains to a body graph; labels, skeleton, joints."""
 
-__all__: list[str] = []
+from ._records import Candidate, Registration
+
+__all__ = ["Candidate", "Registration"]

@@ -1,3 +1,5 @@
-"""segment stage (see README)."""
+"""segment: voxel neighbourhood graph, Laplacian eigenmap, spline growing, chain-end graph."""
 
-__all__: list[str] = []
+from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
+
+__all__ = ["Segment", "ChainEnd", "EndConnection", "EndGraph", "Segmentation"]
