@@ -1,0 +1,111 @@
+"""Skeleton curves per part and joints read off them (rules in the body model)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from segment import Segmentation
+
+from ._chains import Chain, oriented_curve
+from ._model import BodyModel, JointSpec
+from ._params import RegisterParams
+from ._records import Candidate
+
+__all__ = ["skeleton_of", "estimate_joints", "point_at_fraction", "bend_point"]
+
+
+def skeleton_of(seg: Segmentation, model: BodyModel, cand: Candidate, chains: list[Chain]):
+    """Skeleton curve (proximal -> distal, (s, 3) float64 metres) and node indices per part.
+
+    The root's curve runs from its proximal junction (human: pelvis) to its
+    distal junction (neck).
+    """
+    skel: dict[str, np.ndarray] = {}
+    nodes: dict[str, np.ndarray] = {}
+    for name, t in cand.terms["parts"].items():
+        c = chains[t["chain"]]
+        skel[name] = np.ascontiguousarray(oriented_curve(c.curve_world, t["orientation"] == 1),
+                                          dtype=np.float64)
+        nodes[name] = np.concatenate([np.asarray(seg.segments[s].nodes, np.int64)
+                                      for s in c.segment_ids])
+    return skel, nodes
+
+
+def _cumlen(curve: np.ndarray) -> np.ndarray:
+    d = np.linalg.norm(np.diff(curve, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(d)])
+
+
+def point_at_fraction(curve: np.ndarray, fraction: float) -> np.ndarray:
+    """(3,) point at arc-length ``fraction`` of ``curve`` (s, 3)."""
+    s = _cumlen(curve)
+    if s[-1] <= 0:
+        return curve[0].copy()
+    target = float(np.clip(fraction, 0.0, 1.0)) * s[-1]
+    return np.array([np.interp(target, s, curve[:, k]) for k in range(3)])
+
+
+def end_tangent(curve: np.ndarray, which: str, span_fraction: float = 0.15) -> np.ndarray:
+    """Unit vector pointing out of the curve at its ``"proximal"`` (start) or ``"distal"`` end."""
+    if which == "proximal":
+        a, b = point_at_fraction(curve, span_fraction), curve[0]
+    else:
+        a, b = point_at_fraction(curve, 1.0 - span_fraction), curve[-1]
+    v = b - a
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else np.zeros(3)
+
+
+def bend_point(curve: np.ndarray, window: tuple[float, float],
+               chord_end: float = 1.0) -> tuple[np.ndarray, float, float]:
+    """The point of ``curve`` within arc fractions ``window`` farthest from its chord.
+
+    The chord runs from the curve's start to the point at arc fraction ``chord_end``.
+
+    Returns (point (3,), its distance to the chord in metres, its arc fraction).
+    """
+    s = _cumlen(curve)
+    total = s[-1]
+    if total <= 0 or len(curve) < 3:
+        return curve[0].copy(), 0.0, 0.0
+    # resample finely so that the answer does not depend on the sampling of the curve
+    u = np.linspace(window[0], window[1], 101) * total
+    pts = np.stack([np.interp(u, s, curve[:, k]) for k in range(3)], axis=1)
+    a, b = curve[0], point_at_fraction(curve, chord_end)
+    ab = b - a
+    L = np.linalg.norm(ab)
+    if L <= 0:
+        d = np.linalg.norm(pts - a, axis=1)
+    else:
+        e = ab / L
+        rel = pts - a
+        d = np.linalg.norm(rel - np.outer(rel @ e, e), axis=1)
+    i = int(np.argmax(d))
+    return pts[i], float(d[i]), float(u[i] / total)
+
+
+def joint_position(spec: JointSpec, curve: np.ndarray, stature_m: float,
+                   params: RegisterParams) -> tuple[np.ndarray, str]:
+    """One joint from its rule; returns (position (3,), how it was found)."""
+    if spec.kind in ("proximal", "distal"):
+        end = curve[0] if spec.kind == "proximal" else curve[-1]
+        p = end + spec.extend_ratio * stature_m * end_tangent(curve, spec.kind)
+        return p, spec.kind
+    if spec.kind == "fraction":
+        return point_at_fraction(curve, spec.fraction), "fraction"
+    p, dist, _f = bend_point(curve, spec.window, spec.chord_end)
+    if dist < params.straight_limb_ratio * stature_m:
+        return point_at_fraction(curve, spec.fraction), "straight: prior fraction"
+    return p, "bend"
+
+
+def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: float,
+                    params: RegisterParams) -> dict[str, np.ndarray]:
+    """Joints (name -> (3,) float64 world metres) for every joint whose part was found."""
+    out: dict[str, np.ndarray] = {}
+    for spec in model.joints:
+        curve = skel.get(spec.part)
+        if curve is None or len(curve) < 2:
+            continue
+        out[spec.name] = joint_position(spec, curve, stature_m, params)[0]
+    return out

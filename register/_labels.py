@@ -1,0 +1,143 @@
+"""Part labels per node and per voxel.
+
+Nodes of the chains the best candidate assigns take that part's label.
+Nodes no chain holds (junction voxels, which segmentation leaves unassigned,
+and small left-out pieces) take the label of the nearest labelled node
+*through the voxel graph* (geodesic, multi-source Dijkstra over the 26- or
+8-neighbourhood of the node grid indices), up to a geodesic distance of
+``fill_max_distance_ratio * stature``. Going through the graph, not straight
+lines, keeps a hand resting on the hip from claiming hip voxels. Long
+left-out segments keep label 0: they are reported, not guessed.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from capture import EigenbodyError
+from segment import Segmentation
+
+from ._model import BodyModel
+from ._params import RegisterParams
+from ._records import Candidate, Registration
+
+__all__ = ["fill_labels", "label_volume", "node_graph"]
+
+
+def node_graph(node_index: np.ndarray, spacing_m: float = 1.0):
+    """Sparse (n, n) graph joining nodes whose grid indices are neighbours (full neighbourhood).
+
+    Edge weights are the centre-to-centre distances (``spacing_m`` times the
+    index offset's length).
+    """
+    idx = np.asarray(node_index, np.int64)
+    n, k = idx.shape
+    lo = idx.min(axis=0)
+    rel = idx - lo
+    shape = rel.max(axis=0) + 3
+    lut = np.full(tuple(shape), -1, np.int64)
+    lut[tuple((rel + 1).T)] = np.arange(n)
+    rows, cols, w = [], [], []
+    for off in itertools.product((-1, 0, 1), repeat=k):
+        off = np.array(off)
+        # half of the offsets: the graph is made symmetric below
+        nz = np.flatnonzero(off)
+        if len(nz) == 0 or off[nz[0]] < 0:
+            continue
+        nb = lut[tuple((rel + 1 + off).T)]
+        ok = nb >= 0
+        rows.append(np.flatnonzero(ok))
+        cols.append(nb[ok])
+        w.append(np.full(int(ok.sum()), spacing_m * float(np.linalg.norm(off))))
+    r = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+    c = np.concatenate(cols) if cols else np.zeros(0, np.int64)
+    ww = np.concatenate(w) if w else np.zeros(0)
+    g = coo_matrix((np.concatenate([ww, ww]), (np.concatenate([r, c]), np.concatenate([c, r]))),
+                   shape=(n, n)).tocsr()
+    return g
+
+
+def _spacing(seg: Segmentation) -> float:
+    idx = np.asarray(seg.node_index, np.float64)
+    pts = np.asarray(seg.points_world, np.float64)
+    if len(idx) < 2:
+        return 1.0
+    d_idx = idx - idx[0]
+    j = int(np.argmax(np.linalg.norm(d_idx, axis=1)))
+    n = np.linalg.norm(d_idx[j])
+    if n == 0:
+        return 1.0
+    return float(np.linalg.norm(pts[j, : pts.shape[1]] - pts[0]) / n)
+
+
+def fill_labels(seg: Segmentation, model: BodyModel, cand: Candidate, part_nodes: dict,
+                stature_m: float, params: RegisterParams):
+    """(n,) uint8 labels as *model part index + 1* (not yet renamed left/right), and fill info."""
+    n = seg.n_nodes
+    lab = np.zeros(n, np.uint8)
+    index = {name: i + 1 for i, name in enumerate(model.part_names)}
+    for name, nodes in part_nodes.items():
+        lab[nodes] = index[name]
+    fillable = lab == 0
+    leftover = cand.terms.get("leftover", {})
+    absorbed = 0
+    for sid in leftover:
+        s = seg.segments[sid]
+        if s.length_m > params.absorb_max_length_ratio * stature_m:
+            fillable[np.asarray(s.nodes, np.int64)] = False
+        else:
+            absorbed += 1
+    info = {"filled_nodes": 0, "unlabelled_nodes": int(np.count_nonzero(lab == 0)),
+            "absorbed_segments": absorbed}
+    if not fillable.any() or not (lab > 0).any():
+        return lab, info
+    spacing = _spacing(seg)
+    g = node_graph(seg.node_index, spacing)
+    sources = np.flatnonzero(lab > 0)
+    limit = params.fill_max_distance_ratio * stature_m
+    dist, _pred, src = dijkstra(g, directed=False, indices=sources, min_only=True,
+                                return_predecessors=True, limit=limit)
+    ok = fillable & np.isfinite(dist) & (src >= 0)
+    lab[ok] = lab[src[ok]]
+    info["filled_nodes"] = int(np.count_nonzero(ok))
+    info["unlabelled_nodes"] = int(np.count_nonzero(lab == 0))
+    return lab, info
+
+
+def label_volume(grid, segmentation: Segmentation, registration: Registration) -> np.ndarray:
+    """Part label per voxel of ``grid``.
+
+    Parameters
+    ----------
+    grid : carve.VoxelGrid
+        The grid the segmentation was computed on.
+    segmentation : segment.Segmentation
+        Its nodes' ``node_index`` are (i, j, k) indices into ``grid``.
+    registration : Registration
+
+    Returns
+    -------
+    (nx, ny, nz) uint8
+        ``capture.PART_IDS`` (or the model's label ids); 0 = background,
+        unassigned, or a voxel the segmentation did not process (a dropped
+        component).
+    """
+    shape = tuple(np.asarray(grid.occupancy).shape)
+    idx = np.asarray(segmentation.node_index, np.int64)
+    labels = np.asarray(registration.labels)
+    if idx.ndim != 2 or idx.shape[1] != 3:
+        raise EigenbodyError(f"label_volume: segmentation.node_index must be (n, 3) voxel indices, "
+                             f"found shape {idx.shape}")
+    if labels.shape != (idx.shape[0],):
+        raise EigenbodyError(f"label_volume: registration.labels has shape {labels.shape}, expected "
+                             f"({idx.shape[0]},) (one per segmentation node): wrong segmentation?")
+    if len(idx) and (idx.min() < 0 or np.any(idx.max(axis=0) >= np.array(shape))):
+        raise EigenbodyError(f"label_volume: node indices fall outside grid of shape {shape}: "
+                             "was the segmentation computed on this grid?")
+    vol = np.zeros(shape, np.uint8)
+    vol[tuple(idx.T)] = labels.astype(np.uint8)
+    return vol

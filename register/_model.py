@@ -1,0 +1,380 @@
+"""The body model: parts, the junctions that join them, priors, mirror pairs and joints.
+
+A body model is a tree of 1-D parts meeting at named *junctions*. The root part
+(the human trunk) runs from its ``proximal`` junction (end 0, the human
+``pelvis``) to its ``distal`` junction (end 1, the human ``neck``); every other
+part attaches its proximal end to one junction and may carry a junction at its
+distal end (for deeper trees). A part whose distal junction is ``None`` has a
+free end.
+
+Priors are scale-free: each part's chain length and mean thickness are
+log-normal with a median given as a ratio to the *stature* (the model's
+reference length: standing height for the human, nose-to-tail length for the
+quadruped) and a sigma in natural-log units.
+
+Joints are read off the registered skeleton curves by rules written in the
+model file (see :class:`JointSpec`), so another articulated object brings its
+own joints with its graph.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from capture import EigenbodyError
+
+__all__ = [
+    "LogNormalPrior",
+    "PartSpec",
+    "JointSpec",
+    "AxisCue",
+    "BodyModel",
+    "load_body_model",
+    "body_model_from_dict",
+    "default_body_model",
+    "builtin_model_path",
+]
+
+_JOINT_KINDS = ("proximal", "distal", "fraction", "bend")
+_AXIS_KINDS = ("junctions", "limbs", "feet", "bend")
+
+
+@dataclass(frozen=True)
+class LogNormalPrior:
+    """log(value / stature) ~ Normal(log(median_ratio), sigma**2)."""
+
+    median_ratio: float
+    sigma: float
+
+
+@dataclass(frozen=True)
+class PartSpec:
+    """One part of the body graph.
+
+    Attributes
+    ----------
+    name : str
+    label_id : int
+        Label id (1..255) used in label volumes; 0 is unassigned.
+    proximal_junction : str
+        Junction the part's proximal end (chain end that attaches) sits at.
+        For the root: the junction at its end 0.
+    distal_junction : str or None
+        Junction at the distal end; ``None`` = free end.
+    length : LogNormalPrior
+        Prior on the segmented chain's arc length / stature.
+    thickness : LogNormalPrior
+        Prior on the chain's mean thickness (median voxel-to-curve distance) / stature.
+    mirror : str or None
+        Name of the mirrored partner (left/right pair), or ``None``.
+    side : str or None
+        ``"left"`` or ``"right"`` for a mirrored part (the subject's own side).
+    """
+
+    name: str
+    label_id: int
+    proximal_junction: str
+    distal_junction: str | None
+    length: LogNormalPrior
+    thickness: LogNormalPrior
+    mirror: str | None = None
+    side: str | None = None
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """How to read one joint off a part's skeleton curve (proximal -> distal).
+
+    ``kind``:
+
+    - ``"proximal"`` / ``"distal"``: the curve's end, moved ``extend_ratio *
+      stature`` further outwards along the end tangent (negative = inwards).
+      This is how the chain end, which segmentation leaves at the edge of the
+      junction voxels, is moved to where the anatomical joint sits.
+    - ``"fraction"``: the point at arc-length fraction ``fraction``.
+    - ``"bend"``: the point of the curve, between arc fractions ``window``,
+      farthest from the chord from the proximal end to the point at arc
+      fraction ``chord_end`` (the elbow / knee; ``chord_end`` < 1 keeps a
+      foot or hand bent at the distal end out of the chord). When the
+      limb is straight (the bend is smaller than the registration parameter
+      ``straight_limb_ratio * stature``) the point at ``fraction`` is used.
+    """
+
+    name: str
+    part: str
+    kind: str
+    fraction: float = 0.5
+    extend_ratio: float = 0.0
+    window: tuple[float, float] = (0.15, 0.85)
+    chord_end: float = 1.0
+
+
+@dataclass(frozen=True)
+class AxisCue:
+    """One cue for the body's up or forward axis (for telling left from right).
+
+    ``kind``:
+
+    - ``"junctions"``: from junction ``parts[0]`` to junction ``parts[1]``.
+    - ``"limbs"``: mean over ``parts`` of (proximal end - distal end).
+    - ``"feet"``: the side towards which the distal ends of ``parts`` (the
+      feet) stick out from the line of the limb: toes point forward.
+    - ``"bend"``: the side towards which the bends of ``parts`` point (knees
+      point forward), times ``sign``.
+
+    ``weight`` scales the cue when several are combined.
+    """
+
+    kind: str
+    parts: tuple[str, ...]
+    weight: float = 1.0
+    sign: float = 1.0
+
+
+@dataclass(frozen=True)
+class BodyModel:
+    """A body graph with priors (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+    parts : tuple of PartSpec
+        ``parts[0]`` is the root.
+    joints : tuple of JointSpec
+    up_cues, forward_cues : tuple of AxisCue
+        Combined in order of reliability: the first cue that gives a usable
+        axis wins (see ``register._sides``). The subject's left is
+        ``up x forward``.
+    description : str
+    """
+
+    name: str
+    parts: tuple[PartSpec, ...]
+    joints: tuple[JointSpec, ...] = ()
+    up_cues: tuple[AxisCue, ...] = ()
+    forward_cues: tuple[AxisCue, ...] = ()
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @property
+    def root(self) -> PartSpec:
+        return self.parts[0]
+
+    @property
+    def part_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parts)
+
+    def part(self, name: str) -> PartSpec:
+        for p in self.parts:
+            if p.name == name:
+                return p
+        raise EigenbodyError(f"body model {self.name!r}: no part named {name!r}")
+
+    @property
+    def label_ids(self) -> dict[str, int]:
+        return {p.name: p.label_id for p in self.parts}
+
+    @property
+    def junctions(self) -> tuple[str, ...]:
+        out: list[str] = []
+        for p in self.parts:
+            for j in (p.proximal_junction, p.distal_junction):
+                if j is not None and j not in out:
+                    out.append(j)
+        return tuple(out)
+
+    def mirror_pairs(self) -> tuple[tuple[str, str], ...]:
+        """(left part, right part) for each mirrored pair."""
+        out = []
+        for p in self.parts:
+            if p.mirror is not None and p.side == "left":
+                out.append((p.name, p.mirror))
+        return tuple(out)
+
+    def part_order(self) -> tuple[str, ...]:
+        """Parts ordered so that each part comes after a part holding its proximal junction."""
+        order = [self.root.name]
+        have = {self.root.proximal_junction, self.root.distal_junction} - {None}
+        rest = [p for p in self.parts[1:]]
+        while rest:
+            for p in rest:
+                if p.proximal_junction in have:
+                    order.append(p.name)
+                    if p.distal_junction is not None:
+                        have.add(p.distal_junction)
+                    rest.remove(p)
+                    break
+            else:  # pragma: no cover - _validate rules this out
+                raise EigenbodyError(f"body model {self.name!r}: parts not reachable from the root")
+        return tuple(order)
+
+
+def _err(model_name: str, what: str) -> EigenbodyError:
+    return EigenbodyError(f"body model {model_name!r}: {what}")
+
+
+def _validate(m: BodyModel) -> None:
+    if not m.parts:
+        raise _err(m.name, "expected at least one part, found none")
+    names = [p.name for p in m.parts]
+    if len(set(names)) != len(names):
+        raise _err(m.name, f"part names must be unique, found {names}")
+    ids = [p.label_id for p in m.parts]
+    if len(set(ids)) != len(ids) or not all(1 <= i <= 255 for i in ids):
+        raise _err(m.name, f"label ids must be unique integers in 1..255, found {ids}")
+    for p in m.parts:
+        for what, pr in (("length", p.length), ("thickness", p.thickness)):
+            if not (pr.median_ratio > 0 and pr.sigma > 0):
+                raise _err(m.name, f"part {p.name!r}: {what} prior needs median_ratio > 0 and "
+                           f"sigma > 0, found {pr}")
+        if p.mirror is not None:
+            if p.mirror not in names:
+                raise _err(m.name, f"part {p.name!r}: mirror {p.mirror!r} is not a part")
+            q = m.parts[names.index(p.mirror)]
+            if q.mirror != p.name or {p.side, q.side} != {"left", "right"}:
+                raise _err(m.name, f"mirror pair {p.name!r}/{q.name!r} must name each other and "
+                           "have sides 'left' and 'right'")
+            if p.proximal_junction != q.proximal_junction:
+                raise _err(m.name, f"mirror pair {p.name!r}/{q.name!r} must share a junction")
+    if m.parts[0].distal_junction is None:
+        raise _err(m.name, "the root part (the first) needs a distal junction")
+    have = {m.parts[0].proximal_junction, m.parts[0].distal_junction}
+    rest = list(m.parts[1:])
+    while rest:
+        nxt = [p for p in rest if p.proximal_junction in have]
+        if not nxt:
+            raise _err(m.name, "parts "
+                       f"{[p.name for p in rest]} attach to junctions no part reaches from the root")
+        for p in nxt:
+            rest.remove(p)
+            if p.distal_junction is not None:
+                have.add(p.distal_junction)
+    for j in m.joints:
+        if j.part not in names:
+            raise _err(m.name, f"joint {j.name!r}: part {j.part!r} is not a part")
+        if j.kind not in _JOINT_KINDS:
+            raise _err(m.name, f"joint {j.name!r}: kind must be one of {_JOINT_KINDS}, found {j.kind!r}")
+        lo, hi = j.window
+        if not (0.0 <= lo < hi <= 1.0) or not (0.0 <= j.fraction <= 1.0) or not (
+                hi < j.chord_end <= 1.0):
+            raise _err(m.name, f"joint {j.name!r}: fraction, window and chord_end must lie in [0, 1] "
+                       "with window[1] < chord_end")
+    for c in m.up_cues + m.forward_cues:
+        if c.kind not in _AXIS_KINDS:
+            raise _err(m.name, f"axis cue kind must be one of {_AXIS_KINDS}, found {c.kind!r}")
+        pool = m.junctions if c.kind == "junctions" else names
+        for x in c.parts:
+            if x not in pool:
+                raise _err(m.name, f"axis cue {c.kind!r}: {x!r} is not a "
+                           f"{'junction' if c.kind == 'junctions' else 'part'}")
+
+
+def _prior(d, where: str) -> LogNormalPrior:
+    try:
+        return LogNormalPrior(float(d["median_ratio"]), float(d["sigma"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise EigenbodyError(
+            f"{where}: expected {{'median_ratio': number, 'sigma': number}}, found {d!r}"
+        ) from exc
+
+
+def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
+    """Build a :class:`BodyModel` from the JSON structure documented in docs/register.md."""
+    if not isinstance(d, dict):
+        raise EigenbodyError(f"{source}: expected a JSON object, found {type(d).__name__}")
+    name = str(d.get("name", Path(source).stem))
+    try:
+        parts = []
+        for i, p in enumerate(d["parts"]):
+            where = f"{source}: parts[{i}]"
+            parts.append(PartSpec(
+                name=str(p["name"]),
+                label_id=int(p["label_id"]),
+                proximal_junction=str(p["proximal_junction"]),
+                distal_junction=None if p.get("distal_junction") is None else str(p["distal_junction"]),
+                length=_prior(p["length"], where + ".length"),
+                thickness=_prior(p["thickness"], where + ".thickness"),
+                mirror=p.get("mirror"),
+                side=p.get("side"),
+            ))
+        joints = tuple(
+            JointSpec(
+                name=str(j["name"]),
+                part=str(j["part"]),
+                kind=str(j["kind"]),
+                fraction=float(j.get("fraction", 0.5)),
+                extend_ratio=float(j.get("extend_ratio", 0.0)),
+                window=tuple(float(x) for x in j.get("window", (0.15, 0.85))),
+                chord_end=float(j.get("chord_end", 1.0)),
+            )
+            for j in d.get("joints", ())
+        )
+
+        def cues(key):
+            return tuple(
+                AxisCue(kind=str(c["kind"]), parts=tuple(str(x) for x in c["parts"]),
+                        weight=float(c.get("weight", 1.0)), sign=float(c.get("sign", 1.0)))
+                for c in d.get(key, ())
+            )
+
+        return BodyModel(name=name, parts=tuple(parts), joints=joints, up_cues=cues("up_cues"),
+                         forward_cues=cues("forward_cues"), description=str(d.get("description", "")))
+    except KeyError as exc:
+        raise EigenbodyError(f"{source}: missing key {exc.args[0]!r} in body model") from exc
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, EigenbodyError):
+            raise
+        raise EigenbodyError(f"{source}: malformed body model: {exc}") from exc
+
+
+def load_body_model(path: str | os.PathLike) -> BodyModel:
+    """Load a body model from a ``.json`` or ``.toml`` file.
+
+    Parameters
+    ----------
+    path : path
+        A body-graph spec (format: docs/register.md). A bare name such as
+        ``"human"`` or ``"quadruped"`` loads a model shipped in
+        ``register/models/``.
+    """
+    p = Path(path)
+    if not p.exists() and p.suffix == "" and p.parent == Path("."):
+        p = builtin_model_path(p.name)
+    if not p.is_file():
+        raise EigenbodyError(f"{p}: body model file not found")
+    try:
+        if p.suffix.lower() == ".toml":
+            import tomllib
+
+            d = tomllib.loads(p.read_text(encoding="utf-8"))
+        else:
+            d = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise EigenbodyError(f"{p}: cannot read body model ({exc})") from exc
+    return body_model_from_dict(d, str(p))
+
+
+def builtin_model_path(name: str) -> Path:
+    """Path of a model shipped in ``register/models/`` (``"human"``, ``"quadruped"``)."""
+    p = Path(str(resources.files("register") / "models" / f"{name}.json"))
+    if not p.is_file():
+        shipped = sorted(q.stem for q in p.parent.glob("*.json"))
+        raise EigenbodyError(f"body model {name!r}: not shipped; expected one of {shipped}")
+    return p
+
+
+_DEFAULT: BodyModel | None = None
+
+
+def default_body_model() -> BodyModel:
+    """The six-part human graph (``capture.PARTS``, ids ``capture.PART_IDS``)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = load_body_model(builtin_model_path("human"))
+    return _DEFAULT

@@ -1,0 +1,102 @@
+"""The parameters of the register stage: the only place their defaults are written."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+from capture import EigenbodyError
+
+__all__ = ["RegisterParams"]
+
+
+@dataclass(frozen=True)
+class RegisterParams:
+    """Parameters of :func:`register.register`.
+
+    Probabilities below are factors of Eq. 1 (they multiply the product of the
+    part and connection terms); lengths given as ``_ratio`` are fractions of
+    the stature estimated from the data.
+    """
+
+    min_connection_probability: float = 0.05
+    """A part may attach to a junction only through a chain-end connection at
+    least this probable; weaker connections prune the candidate (the paper's
+    "cut down the number of permutations")."""
+
+    missing_part_probability: float = 1e-4
+    """Factor for each part of the model that no segment plays (fewer segments
+    than parts: the registration is kept, with this penalty, and says which
+    part is missing)."""
+
+    contact_floor: float = 0.05
+    """An end connection that the registration does not use as a joint is a
+    contact (a pseudo joint); it costs ``max(1 - p, contact_floor)``."""
+
+    break_floor: float = 0.5
+    """The same floor when one of the two ends belongs to a Type 2 (breakable)
+    segment: breaking a loop-back at one end is expected, so it is cheap."""
+
+    leftover_length_ratio: float = 0.06
+    """A segment left out of the registration costs ``exp(-length / (ratio *
+    stature))``: small pieces are cheap to leave unlabelled, a limb-sized one
+    costs about as much as a missing part."""
+
+    merge_min_probability: float = 0.3
+    """Two segments joined end to end by a connection at least this probable may
+    be merged into one chain (a limb that segmentation cut in two)."""
+
+    merge_max_thickness_ratio: float = 2.0
+    """... if their mean thicknesses differ by at most this factor."""
+
+    max_merge_pieces: int = 3
+    """Most segments merged into one chain."""
+
+    max_candidates: int = 2000
+    """Stop enumerating after this many complete candidates (the report says so)."""
+
+    prune_log10_ratio: float = 8.0
+    """Branch and bound: a partial assignment whose final factors (attachments,
+    merges, missing parts so far; every other factor is <= 1) already make it
+    10**this times less probable than the best complete candidate found is not
+    completed. Candidates that far behind would show as P = 0 in the report."""
+
+    straight_limb_ratio: float = 0.012
+    """A limb whose curve deviates from its chord by less than this times the
+    stature is straight: its bend joint (elbow, knee) falls back to the model's
+    arc-length fraction."""
+
+    side_min_offset_ratio: float = 0.01
+    """A forward cue (feet, knee bend) counts only when its offset is at least
+    this times the stature; the left/right call is confident when a cue counts
+    and the two limbs of each pair lie clearly on either side (see below)."""
+
+    side_min_separation_ratio: float = 0.02
+    """Left/right is confident for a pair only if the two limbs' proximal ends are
+    this far apart (times stature) along the left axis."""
+
+    fill_max_distance_ratio: float = 0.15
+    """Unassigned nodes (junction voxels, small left-out pieces) take the label of
+    the nearest labelled node through the voxel graph, up to this geodesic
+    distance (times stature); farther ones stay 0."""
+
+    absorb_max_length_ratio: float = 0.08
+    """A left-out segment shorter than this (times stature) is filled like junction
+    voxels; a longer one keeps label 0 (it is reported, not guessed)."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "max_merge_pieces" or f.name == "max_candidates":
+                if not isinstance(v, int) or v < 1:
+                    raise EigenbodyError(f"RegisterParams.{f.name}: expected an integer >= 1, found {v!r}")
+                continue
+            if not isinstance(v, (int, float)) or not v >= 0:
+                raise EigenbodyError(f"RegisterParams.{f.name}: expected a number >= 0, found {v!r}")
+        for name in ("min_connection_probability", "missing_part_probability", "contact_floor",
+                     "break_floor", "merge_min_probability"):
+            if getattr(self, name) > 1:
+                raise EigenbodyError(f"RegisterParams.{name}: expected a probability in [0, 1], "
+                                     f"found {getattr(self, name)!r}")
+        if self.merge_max_thickness_ratio < 1:
+            raise EigenbodyError("RegisterParams.merge_max_thickness_ratio: expected >= 1, "
+                                 f"found {self.merge_max_thickness_ratio!r}")

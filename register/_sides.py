@@ -1,0 +1,218 @@
+"""Telling left from right (the paper does not; the graph is symmetric).
+
+The body's axes come from the data: *up* from the model's up cues (human: the
+pelvis junction to the neck junction; quadruped: the legs, feet to body),
+*forward* from its forward cues (human: the way the feet stick out from the
+shins, then the way the knees bend; quadruped: hips to shoulders). The
+subject's left is ``up x forward`` (with +z up and the subject facing +y, the
+left hand is at -x). Each mirrored pair is then named so that its "left" limb
+is the one whose proximal quarter lies further along the left axis.
+
+The call is *confident* when a forward cue is strong enough
+(``side_min_offset_ratio``), the cues agree, and the limbs of every pair found
+lie at least ``side_min_separation_ratio * stature`` apart along the left axis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._joints import bend_point, point_at_fraction
+from ._model import AxisCue, BodyModel
+from ._params import RegisterParams
+
+__all__ = ["decide_sides", "body_axes"]
+
+
+def _unit(v):
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else None
+
+
+def _junction_points(model: BodyModel, skel: dict) -> dict[str, np.ndarray]:
+    acc: dict[str, list] = {}
+    for p in model.parts:
+        c = skel.get(p.name)
+        if c is None:
+            continue
+        acc.setdefault(p.proximal_junction, []).append(c[0])
+        if p.distal_junction is not None:
+            acc.setdefault(p.distal_junction, []).append(c[-1])
+    # the root's own ends define its junctions best (children stop short of them)
+    root = skel.get(model.root.name)
+    out = {k: np.mean(v, axis=0) for k, v in acc.items()}
+    if root is not None:
+        out[model.root.proximal_junction] = root[0]
+        out[model.root.distal_junction] = root[-1]
+    return out
+
+
+def _up(model: BodyModel, skel: dict, junctions: dict):
+    total = np.zeros(3)
+    used = []
+    for cue in model.up_cues:
+        v = None
+        if cue.kind == "junctions":
+            a, b = cue.parts
+            if a in junctions and b in junctions:
+                v = _unit(junctions[b] - junctions[a])
+        elif cue.kind == "limbs":
+            vs = [skel[p][0] - skel[p][-1] for p in cue.parts if p in skel]
+            if vs:
+                v = _unit(np.sum(vs, axis=0))
+        if v is not None:
+            total += cue.weight * v
+            used.append(cue.kind)
+    return _unit(total), used
+
+
+def _feet_cue(cue: AxisCue, skel, points, up, stature, params):
+    out = []
+    for name in cue.parts:
+        if name not in skel or name not in points or len(points[name]) == 0:
+            continue
+        pts = points[name]
+        h = pts @ up
+        hmin = h.min()
+        if skel[name][-1] @ up - hmin > 0.12 * stature:
+            continue  # the distal end is not the lowest part of the limb: no foot to read
+        foot = pts[h < hmin + 0.05 * stature]
+        shin = pts[(h > hmin + 0.08 * stature) & (h < hmin + 0.16 * stature)]
+        if len(foot) == 0 or len(shin) == 0:
+            continue
+        off = foot.mean(axis=0) - shin.mean(axis=0)
+        off -= (off @ up) * up
+        if np.linalg.norm(off) >= params.side_min_offset_ratio * stature:
+            out.append((name, off))
+    return out
+
+
+def _bend_cue(cue: AxisCue, model: BodyModel, skel, up, stature, params):
+    out = []
+    for name in cue.parts:
+        c = skel.get(name)
+        if c is None:
+            continue
+        specs = [j for j in model.joints if j.part == name and j.kind == "bend"]
+        window, chord_end = (specs[0].window, specs[0].chord_end) if specs else ((0.2, 0.8), 1.0)
+        p, dist, _ = bend_point(c, window, chord_end)
+        if dist < params.straight_limb_ratio * stature:
+            continue
+        a, b = c[0], point_at_fraction(c, chord_end)
+        e = _unit(b - a)
+        if e is None:
+            continue
+        rel = p - a
+        off = rel - (rel @ e) * e
+        off -= (off @ up) * up
+        if np.linalg.norm(off) >= params.side_min_offset_ratio * stature:
+            out.append((name, cue.sign * off))
+    return out
+
+
+def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params: RegisterParams):
+    """(up, forward, left, forward_notes, agreement): unit (3,) vectors or None."""
+    junctions = _junction_points(model, skel)
+    up, _used = _up(model, skel, junctions)
+    if up is None:
+        return None, None, None, ["no up axis (up cues found no parts)"], 0.0
+    total = np.zeros(3)
+    wsum = 0.0
+    notes = []
+    for cue in model.forward_cues:
+        if cue.kind == "junctions":
+            a, b = cue.parts
+            if a in junctions and b in junctions:
+                v = junctions[b] - junctions[a]
+                v = v - (v @ up) * up
+                if np.linalg.norm(v) >= params.side_min_offset_ratio * stature:
+                    total += cue.weight * _unit(v)
+                    wsum += cue.weight
+                    notes.append(f"{a}->{b}")
+            continue
+        if cue.kind == "feet":
+            found = _feet_cue(cue, skel, points, up, stature, params)
+        elif cue.kind == "bend":
+            found = _bend_cue(cue, model, skel, up, stature, params)
+        else:  # "limbs" as a forward cue: the limbs' mean direction, proximal to distal
+            found = []
+            for name in cue.parts:
+                if name in skel:
+                    v = skel[name][-1] - skel[name][0]
+                    v = v - (v @ up) * up
+                    if np.linalg.norm(v) >= params.side_min_offset_ratio * stature:
+                        found.append((name, cue.sign * v))
+        for name, off in found:
+            total += cue.weight * _unit(off)
+            wsum += cue.weight
+            notes.append(f"{cue.kind} of {name}")
+    fwd = _unit(total - (total @ up) * up) if wsum > 0 else None
+    agreement = float(np.linalg.norm(total) / wsum) if wsum > 0 else 0.0
+    left = _unit(np.cross(up, fwd)) if fwd is not None else None
+    return up, fwd, left, notes, agreement
+
+
+def _side_point(curve: np.ndarray) -> np.ndarray:
+    """Mean of the proximal quarter of a limb (robust to crossed forearms or shins)."""
+    return np.mean([point_at_fraction(curve, f) for f in np.linspace(0.0, 0.25, 6)], axis=0)
+
+
+def decide_sides(model: BodyModel, skel: dict, points: dict, stature: float,
+                 params: RegisterParams) -> dict:
+    """Decide the left/right naming of every mirrored pair.
+
+    Parameters
+    ----------
+    skel : dict part -> (s, 3) float64
+        Skeleton curves (proximal -> distal) under the enumeration's naming.
+    points : dict part -> (m, 3) float64
+        The world points of each part (for the feet cue).
+
+    Returns
+    -------
+    dict with ``rename`` (old part name -> new, only for parts that change),
+    ``confident`` (bool), ``message`` (str), ``up``, ``forward``, ``left``
+    ((3,) arrays or None).
+    """
+    pairs = model.mirror_pairs()
+    res = {"rename": {}, "confident": False, "up": None, "forward": None, "left": None}
+    if not pairs:
+        res.update(confident=True, message="no mirrored parts in the model")
+        return res
+    up, fwd, left, notes, agreement = body_axes(model, skel, points, stature, params)
+    res.update(up=up, forward=fwd, left=left)
+    if left is None:
+        why = notes[0] if up is None else "no forward cue in the data (feet, knee bends)"
+        res["message"] = f"left/right NOT confident: {why}; left/right names are arbitrary"
+        return res
+    rename: dict[str, str] = {}
+    seps = []
+    confident = agreement >= 0.5
+    root = skel.get(model.root.name)
+    for lname, rname in pairs:
+        have_l, have_r = lname in skel, rname in skel
+        if have_l and have_r:
+            d = (_side_point(skel[lname]) - _side_point(skel[rname])) @ left
+            seps.append(abs(d))
+            if abs(d) < params.side_min_separation_ratio * stature:
+                confident = False
+            if d < 0:
+                rename[lname], rename[rname] = rname, lname
+        elif have_l or have_r:
+            name = lname if have_l else rname
+            ref = root.mean(axis=0) if root is not None else np.zeros(3)
+            d = (_side_point(skel[name]) - ref) @ left
+            seps.append(abs(d))
+            if abs(d) < 0.5 * params.side_min_separation_ratio * stature:
+                confident = False
+            want = lname if d >= 0 else rname
+            if want != name:
+                rename[name] = want
+    res["rename"] = rename
+    res["confident"] = bool(confident)
+    sep = ", ".join(f"{s:.3f}" for s in seps)
+    res["message"] = (
+        f"left/right {'confident' if confident else 'NOT confident'}: forward from "
+        f"{', '.join(notes)} (agreement {agreement:.2f}); pair separations along left {sep} m"
+    )
+    return res

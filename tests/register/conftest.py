@@ -1,0 +1,170 @@
+"""Hand-built segmentations with known geometry (no segment stage needed).
+
+``make_seg(chains, ...)`` voxelizes a union of polyline capsules, gives every
+voxel to its nearest chain (voxels about equally near two chains are left
+unassigned, like segmentation's junction voxels), and builds the Segment
+records and an end graph whose probabilities fall with the 3-D distance
+between chain ends.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from segment import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
+
+
+def _seg_dist(p, a, b):
+    ab = b - a
+    t = np.clip(((p - a) @ ab) / max(ab @ ab, 1e-12), 0, 1)
+    q = a + np.outer(t, ab)
+    return np.linalg.norm(p - q, axis=1), t
+
+
+def _poly_dist(p, poly):
+    """distance to polyline and arc-length position of the nearest point."""
+    cum = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(poly, axis=0), axis=1))])
+    best = np.full(len(p), np.inf)
+    s = np.zeros(len(p))
+    for i in range(len(poly) - 1):
+        d, t = _seg_dist(p, poly[i], poly[i + 1])
+        m = d < best
+        best[m] = d[m]
+        s[m] = cum[i] + t[m] * (cum[i + 1] - cum[i])
+    return best, s, cum
+
+
+def _resample(poly, s0, s1, n=30):
+    cum = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(poly, axis=0), axis=1))])
+    u = np.linspace(s0, s1, n)
+    return np.stack([np.interp(u, cum, poly[:, k]) for k in range(3)], axis=1), u
+
+
+def build_segmentation(chains, voxel_m=0.03, link_m=0.3, scale_m=0.2, seg_types=None,
+                       extra_links=(), drop=(), split=None):
+    """chains: list of (polyline (k, 3), radius_m). Returns (Segmentation, truth chain per node).
+
+    ``split``: {chain index: arc fraction}: cut that chain into two segments.
+    ``drop``: chain indices whose segment is removed (its voxels stay, unassigned).
+    ``extra_links``: ((seg a, end a, seg b, end b, p), ...) added connections.
+    """
+    polys = [np.asarray(c[0], float) for c in chains]
+    radii = [float(c[1]) for c in chains]
+    allp = np.concatenate(polys)
+    lo = allp.min(axis=0) - max(radii) - voxel_m
+    hi = allp.max(axis=0) + max(radii) + voxel_m
+    axes = [np.arange(lo[k], hi[k], voxel_m) for k in range(3)]
+    g = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    idx = np.stack(np.meshgrid(*[np.arange(len(a)) for a in axes], indexing="ij"), axis=-1).reshape(-1, 3)
+    D = np.empty((len(polys), len(g)))
+    S = np.empty((len(polys), len(g)))
+    for i, (poly, r) in enumerate(zip(polys, radii, strict=True)):
+        d, s, _ = _poly_dist(g, poly)
+        D[i] = d - r
+        S[i] = s
+    inside = D.min(axis=0) <= 0
+    g, idx, D, S = g[inside], idx[inside], D[:, inside], S[:, inside]
+    order = np.argsort(D, axis=0)
+    near = order[0]
+    second = np.take_along_axis(D, order[1:2], axis=0)[0] if len(polys) > 1 else np.inf
+    first = D.min(axis=0)
+    owner = np.where(second - first > 1.5 * voxel_m, near, -1)
+    truth = near.copy()
+    # pieces: (chain, s0, s1)
+    pieces = []
+    for i in range(len(polys)):
+        m = owner == i
+        if not m.any() or i in drop:
+            continue
+        s0, s1 = S[i, m].min(), S[i, m].max()
+        if split and i in split:
+            cut = s0 + split[i] * (s1 - s0)
+            pieces += [(i, s0, cut - voxel_m), (i, cut + voxel_m, s1)]
+        else:
+            pieces.append((i, s0, s1))
+    seg_id = np.full(len(g), -1, np.int64)
+    site = np.full(len(g), np.nan)
+    segments = []
+    for k, (i, s0, s1) in enumerate(pieces):
+        m = (owner == i) & (S[i] >= s0) & (S[i] <= s1)
+        nodes = np.flatnonzero(m)
+        curve, u = _resample(polys[i], s0, s1)
+        seg_id[nodes] = k
+        site[nodes] = S[i, nodes]
+        d, _, _ = _poly_dist(g[nodes], curve)
+        th = float(np.median(d))
+        segments.append(dict(nodes=nodes, site_t=S[i, nodes], curve=curve, u=u, th=th))
+    ends = [(k, e, s["curve"][0 if e == 0 else -1]) for k, s in enumerate(segments) for e in (0, 1)]
+    conns = []
+    for a in range(len(ends)):
+        for b in range(a + 1, len(ends)):
+            ka, ea, pa = ends[a]
+            kb, eb, pb = ends[b]
+            if ka == kb:
+                continue
+            d = float(np.linalg.norm(pa - pb))
+            if d < link_m:
+                conns.append(EndConnection(ChainEnd(ka, ea), ChainEnd(kb, eb),
+                                           float(np.exp(-(d / scale_m) ** 2)), d, d))
+    for ka, ea, kb, eb, p in extra_links:
+        conns.append(EndConnection(ChainEnd(ka, ea), ChainEnd(kb, eb), p, 0.0, 0.0))
+    connected = {(c.a.segment_id, c.a.end) for c in conns} | {(c.b.segment_id, c.b.end) for c in conns}
+    segs = []
+    for k, s in enumerate(segments):
+        t = 2 if ((k, 0) in connected and (k, 1) in connected) else 1
+        if seg_types and k in seg_types:
+            t = seg_types[k]
+        c = s["curve"]
+        segs.append(Segment(
+            segment_id=k, seg_type=t, nodes=s["nodes"], site_t=s["site_t"], curve_world=c,
+            curve_t=s["u"], length_m=float(np.sum(np.linalg.norm(np.diff(c, axis=0), axis=1))),
+            thickness_m=np.full(len(c), s["th"]), mean_thickness_m=s["th"],
+            ends_world=np.stack([c[0], c[-1]]), ends_eig=np.zeros((2, 6)),
+        ))
+    eg = EndGraph(tuple(conns), tuple(s.seg_type == 2 for s in segs))
+    seg = Segmentation(
+        ok=True, message="hand-built", node_index=idx.astype(np.int64), points_world=g,
+        embedding=np.zeros((len(g), 6)), eigenvalues=np.ones(6), segment_id=seg_id, site_t=site,
+        segments=tuple(segs), end_graph=eg,
+    )
+    return seg, truth, pieces
+
+
+def human_chains(pose="T", stature=1.75):
+    """Polylines (proximal -> distal) of a stick human facing +y (left = -x), z up."""
+    k = stature / 1.75
+    P = np.array([0, 0, 0.95])
+    N = np.array([0, 0, 1.45])
+    trunk = (np.array([P, N]) * k, 0.13 * k)
+    head = (np.array([[0, 0, 1.50], [0, 0, 1.66]]) * k, 0.10 * k)
+    out = [trunk, head]
+    for sgn in (-1, 1):  # -1: left (-x)
+        sh = np.array([0.19 * sgn, 0, 1.40])
+        if pose == "T":
+            el, wr, tip = sh + [0.28 * sgn, 0, 0], sh + [0.54 * sgn, 0, 0], sh + [0.70 * sgn, 0, 0]
+        elif pose == "A":
+            d = np.array([0.6 * sgn, 0, -0.8])
+            el, wr, tip = sh + 0.28 * d, sh + 0.54 * d, sh + 0.70 * d
+        elif pose == "hips":  # hand back on the hip: elbow out, hand at the waist side
+            el = np.array([0.42 * sgn, -0.05, 1.20])
+            wr = np.array([0.20 * sgn, 0.0, 1.02])
+            tip = np.array([0.17 * sgn, 0.0, 1.00])
+        out.append((np.array([sh, el, wr, tip]) * k, 0.045 * k))
+    for sgn in (-1, 1):
+        hip = np.array([0.10 * sgn, 0, 0.90])
+        knee = np.array([0.11 * sgn, 0.02, 0.50])
+        ank = np.array([0.11 * sgn, 0, 0.09])
+        toe = np.array([0.11 * sgn, 0.17, 0.05])
+        out.append((np.array([hip, knee, ank, toe]) * k, 0.065 * k))
+    return out
+
+
+@pytest.fixture
+def make_seg():
+    return build_segmentation
+
+
+@pytest.fixture
+def human():
+    return human_chains
