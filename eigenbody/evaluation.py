@@ -1,0 +1,460 @@
+"""Evaluation suites: synthetic poses x subjects x rigs, scored for the method and baselines.
+
+A suite is a JSON file (``eigenbody/suites/<name>.json``, or any path) with
+``blocks``; each block is the product of its ``poses`` and ``subjects``
+(synth subject seeds) with one ``rig`` and one ``noise`` model (``null`` =
+clean silhouettes). ``config`` holds stage-parameter overrides (same sections
+and keys as a config file); ``baselines`` names the baselines run beside the
+method on the same voxels and eigenmap.
+
+Every case is one frame: synthesised, carved, segmented, registered by the
+method and by each baseline, and scored (:mod:`eigenbody.scoring`), strict and
+mirror-invariant.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import traceback
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from capture import JOINTS, PARTS, EigenbodyError, atomic_output_dir
+
+from .config import Config, apply_overrides, config_to_dict, default_config, dump_config
+
+__all__ = [
+    "Case",
+    "Suite",
+    "SUITES",
+    "load_suite",
+    "run_case",
+    "run_suite",
+    "class_table",
+    "METHOD",
+]
+
+#: Name of the paper's method in tables.
+METHOD = "eigenbody"
+SUITES = ("quick", "standard")
+POSE_CLASSES = ("open", "contact", "other")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One frame of a suite.
+
+    Attributes
+    ----------
+    case_id : str
+        ``<block>-<pose>-s<subject>``.
+    block, pose, pose_class : str
+    subject : int
+        Seed of ``synth.random_subject``.
+    rig : dict
+        Keyword arguments of ``synth.ring_rig``.
+    noise : dict or None
+        Noise model given to ``synth.synthesize``.
+    seed : int
+        Seed of the case (heading, noise).
+    """
+
+    case_id: str
+    block: str
+    pose: str
+    pose_class: str
+    subject: int
+    rig: dict
+    noise: dict | None
+    seed: int
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    description: str
+    source: str
+    cases: tuple[Case, ...]
+    config: dict = field(default_factory=dict)
+    baselines: tuple[str, ...] = ()
+
+
+def _suite_path(name_or_path: str) -> Path:
+    p = Path(name_or_path)
+    if p.suffix == ".json" or p.exists():
+        return p
+    if name_or_path not in SUITES:
+        raise EigenbodyError(
+            f"--suite: expected {' or '.join(SUITES)} or a suite .json file, got {name_or_path!r}"
+        )
+    return Path(str(resources.files("eigenbody") / "suites" / f"{name_or_path}.json"))
+
+
+def load_suite(name_or_path: str) -> Suite:
+    """Read a suite (by name: ``quick``, ``standard``; or a JSON path) and expand its cases."""
+    import synth
+
+    from .baselines import BASELINES
+
+    path = _suite_path(name_or_path)
+    from capture import read_json
+
+    d = read_json(path, "suite file")
+    if not isinstance(d, dict) or not isinstance(d.get("blocks"), list) or not d["blocks"]:
+        raise EigenbodyError(f"{path}: a suite needs a non-empty list 'blocks'")
+    known = {"name", "description", "seed", "config", "baselines", "blocks"}
+    extra = set(d) - known
+    if extra:
+        raise EigenbodyError(f"{path}: unknown suite key(s) {', '.join(sorted(extra))}")
+    base_seed = int(d.get("seed", 0))
+    baselines = tuple(d.get("baselines", BASELINES))
+    bad = [b for b in baselines if b not in BASELINES]
+    if bad:
+        raise EigenbodyError(f"{path}: unknown baseline(s) {', '.join(bad)}; known: {', '.join(BASELINES)}")
+    cases = []
+    for bi, block in enumerate(d["blocks"]):
+        bname = str(block.get("name", f"block{bi}"))
+        for key in ("poses", "subjects", "rig"):
+            if key not in block:
+                raise EigenbodyError(f"{path}: block {bname!r} has no {key!r}")
+        for pose in block["poses"]:
+            if pose not in synth.POSES:
+                raise EigenbodyError(
+                    f"{path}: block {bname!r}: unknown pose {pose!r}; synth has {', '.join(synth.POSES)}"
+                )
+            for subject in block["subjects"]:
+                seed = int(np.random.default_rng([base_seed, bi, list(synth.POSES).index(pose),
+                                                  int(subject)]).integers(2**31))
+                cases.append(Case(
+                    case_id=f"{bname}-{pose}-s{subject}", block=bname, pose=pose,
+                    pose_class=synth.POSE_CLASS.get(pose, "other"), subject=int(subject),
+                    rig=dict(block["rig"]), noise=block.get("noise"), seed=seed,
+                ))
+    return Suite(
+        name=str(d.get("name", path.stem)),
+        description=str(d.get("description", "")),
+        source=str(path),
+        cases=tuple(cases),
+        config=dict(d.get("config", {})),
+        baselines=baselines,
+    )
+
+
+# ------------------------------------------------------------------ one case
+def _synth_case(case: Case):
+    import synth
+
+    rig = synth.ring_rig(**case.rig)
+    rng = np.random.default_rng(case.seed)
+    heading_deg = float(rng.uniform(-180.0, 180.0))
+    subject = synth.random_subject(case.subject)
+    cap = synth.synthesize(pose=case.pose, subject=subject, rig=rig, frames=1,
+                           noise=case.noise, seed=case.seed, heading_deg=heading_deg)
+    return cap, heading_deg
+
+
+def _score_row(case: Case, method: str, fs, ok: bool, message: str, timings: dict) -> dict:
+    row = {
+        "case": case.case_id, "block": case.block, "pose": case.pose,
+        "pose_class": case.pose_class, "subject": case.subject, "method": method,
+        "ok": ok, "message": message.replace("\n", " ")[:300],
+    }
+    for tag, sc in (("strict", fs.strict), ("mirror", fs.mirror_invariant)):
+        row[f"label_acc_{tag}"] = sc.label_accuracy
+        row[f"reg_correct_{tag}"] = bool(sc.registration_correct)
+        row[f"mean_iou_{tag}"] = sc.mean_iou
+        row[f"joint_median_mm_{tag}"] = sc.joint_median_mm
+        row[f"joint_p90_mm_{tag}"] = sc.joint_p90_mm
+        row[f"curve_mm_{tag}"] = sc.curve_distance_mean_mm
+    row["mirrored"] = fs.mirrored
+    row["n_voxels"] = fs.n_voxels
+    row["joints_missing"] = len(fs.mirror_invariant.joints_missing)
+    for p in PARTS:
+        row[f"iou_{p}"] = fs.mirror_invariant.part_iou[p]
+    for t, v in timings.items():
+        row[f"time_{t}_s"] = v
+    # lists kept for the joint CDF and the per-joint table (not in the CSV)
+    row["joint_errors_mm"] = list(fs.mirror_invariant.joint_error_mm.values())
+    row["joint_errors_strict_mm"] = list(fs.strict.joint_error_mm.values())
+    row["joint_error_by_name"] = dict(fs.mirror_invariant.joint_error_mm)
+    return row
+
+
+def run_case(case: Case, config: Config, baselines: Sequence[str] = (), model=None,
+             pictures_dir: Path | None = None) -> list[dict]:
+    """Synthesise, reconstruct and score one case, for the method and each baseline.
+
+    Returns one row (dict) per method; failures (a stage that found no
+    structure, or an error) are rows with ``ok=False`` and scores of the
+    labels as they are (all unassigned when nothing was registered).
+    """
+    import register
+
+    from . import baselines as bl
+    from .pipeline import labels_of_grid, load_model, run_frame, write_frame_outputs
+    from .scoring import score_frame
+
+    model = load_model(config["pipeline"].model) if model is None else model
+    t0 = time.perf_counter()
+    cap, heading = _synth_case(case)
+    t_synth = time.perf_counter() - t0
+    frame = cap.frame(0)
+    res = run_frame(cap.rig, frame, config, model)
+    timings = {"synth": t_synth, **res.timings_s}
+    reg = res.registration if res.ok else None
+    fs = score_frame(res.points_world, res.labels, reg, frame.truth)
+    rows = [_score_row(case, METHOD, fs, res.ok, res.message, timings)]
+    rows[0]["heading_deg"] = heading
+    if pictures_dir is not None:
+        write_frame_outputs(res, cap.rig, frame, Path(pictures_dir) / case.case_id, config, fs)
+    for name in baselines:
+        t1 = time.perf_counter()
+        if res.segmentation is None or not res.segmentation.ok:
+            empty = np.zeros(len(res.points_world), np.uint8)
+            bfs = score_frame(res.points_world, empty, None, frame.truth)
+            rows.append(_score_row(case, name, bfs, False, f"{name}: no eigenmap ({res.message})", {}))
+            continue
+        try:
+            bseg = bl.segment_baseline(name, res.segmentation, segment_params=config["segment"])
+            t_seg = time.perf_counter() - t1
+            breg = register.register(bseg, model, config["register"])
+            if breg.ok:
+                _, blabels = labels_of_grid(res.grid, bseg, breg)
+            else:
+                blabels = np.zeros(len(res.points_world), np.uint8)
+            bfs = score_frame(res.points_world, blabels, breg if breg.ok else None, frame.truth)
+            rows.append(_score_row(case, name, bfs, bool(breg.ok), breg.message,
+                                   {"segment": t_seg, "register": time.perf_counter() - t1 - t_seg}))
+        except EigenbodyError as exc:
+            empty = np.zeros(len(res.points_world), np.uint8)
+            bfs = score_frame(res.points_world, empty, None, frame.truth)
+            rows.append(_score_row(case, name, bfs, False, f"{name}: {exc}", {}))
+    return rows
+
+
+# ------------------------------------------------------------------ suites
+_W: dict = {}
+
+
+def _init(config: Config) -> None:
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+    from .pipeline import load_model
+
+    _W["config"] = config
+    _W["model"] = load_model(config["pipeline"].model)
+
+
+def _job(case: Case, baselines: Sequence[str], pictures_dir: str | None) -> list[dict]:
+    try:
+        return run_case(case, _W["config"], baselines, _W["model"],
+                        Path(pictures_dir) if pictures_dir else None)
+    except Exception as exc:  # recorded per case; the suite goes on
+        return [{"case": case.case_id, "block": case.block, "pose": case.pose,
+                 "pose_class": case.pose_class, "subject": case.subject, "method": m,
+                 "ok": False, "message": f"error: {type(exc).__name__}: {exc}",
+                 "traceback": traceback.format_exc()}
+                for m in (METHOD, *baselines)]
+
+
+def suite_config(suite: Suite, config: Config | None = None) -> Config:
+    """The suite's stage-parameter overrides applied on ``config`` (default: defaults)."""
+    config = default_config() if config is None else config
+    if suite.config:
+        config = apply_overrides(config, suite.config, suite.source)
+    return config
+
+
+def _mean(rows, key) -> float:
+    v = [float(r[key]) for r in rows if key in r and r[key] is not None]
+    v = [x for x in v if np.isfinite(x)]
+    return float(np.mean(v)) if v else float("nan")
+
+
+def class_table(rows: Sequence[Mapping], methods: Sequence[str]) -> list[dict]:
+    """Aggregate per (method, pose class) plus ``all``.
+
+    Label accuracy is the mean over cases; registration-correct the fraction
+    of cases; joint median and p90 over every joint of every case of the class.
+    """
+    out = []
+    classes = [c for c in POSE_CLASSES if any(r.get("pose_class") == c for r in rows)]
+    classes += sorted({r.get("pose_class") for r in rows} - set(classes) - {None})
+    for m in methods:
+        for c in [*classes, "all"]:
+            sel = [r for r in rows if r["method"] == m and (c == "all" or r["pose_class"] == c)]
+            if not sel:
+                continue
+            jm = np.concatenate([np.asarray(r.get("joint_errors_mm", []), float) for r in sel])
+            js = np.concatenate([np.asarray(r.get("joint_errors_strict_mm", []), float) for r in sel])
+            out.append({
+                "method": m, "pose_class": c, "n": len(sel),
+                "failed": sum(not r.get("ok", False) for r in sel),
+                "label_acc_strict": _mean(sel, "label_acc_strict"),
+                "label_acc_mirror": _mean(sel, "label_acc_mirror"),
+                "reg_correct_strict": _mean(sel, "reg_correct_strict"),
+                "reg_correct_mirror": _mean(sel, "reg_correct_mirror"),
+                "joint_median_mm_strict": float(np.median(js)) if js.size else float("nan"),
+                "joint_median_mm_mirror": float(np.median(jm)) if jm.size else float("nan"),
+                "joint_p90_mm_mirror": float(np.percentile(jm, 90)) if jm.size else float("nan"),
+                "curve_mm_mirror": _mean(sel, "curve_mm_mirror"),
+                "mean_iou_mirror": _mean(sel, "mean_iou_mirror"),
+            })
+    return out
+
+
+def format_class_table(table: Sequence[Mapping]) -> str:
+    """The by-class table as aligned text (what ``eigenbody eval`` prints)."""
+    head = (f"{'method':<10} {'class':<8} {'n':>3} {'fail':>4} | {'acc strict':>10} {'acc mirror':>10} | "
+            f"{'reg strict':>10} {'reg mirror':>10} | {'joint med':>9} {'p90':>6} {'curve':>6}")
+    lines = [head, "-" * len(head)]
+    for t in table:
+        lines.append(
+            f"{t['method']:<10} {t['pose_class']:<8} {t['n']:>3} {t['failed']:>4} | "
+            f"{100 * t['label_acc_strict']:>9.1f}% {100 * t['label_acc_mirror']:>9.1f}% | "
+            f"{100 * t['reg_correct_strict']:>9.0f}% {100 * t['reg_correct_mirror']:>9.0f}% | "
+            f"{t['joint_median_mm_mirror']:>7.1f}mm {t['joint_p90_mm_mirror']:>6.0f} "
+            f"{t['curve_mm_mirror']:>6.1f}"
+        )
+    return "\n".join(lines)
+
+
+def _markdown(suite: Suite, table, rows, methods, wall_s, workers, plots) -> str:
+    from .report import markdown_table
+
+    md = [f"# Evaluation: suite `{suite.name}`", "", suite.description, "",
+          f"{len(suite.cases)} cases, methods {', '.join(methods)}; wall time {wall_s:.0f} s "
+          f"with {workers} worker(s).", "",
+          "Label accuracy: fraction of carved voxels (phantoms included) with the truth part. "
+          "Registration correct: every part's voxels have that part as majority truth. "
+          "Joint errors over all joints of all cases of the class. Mirror-invariant scores take "
+          "the better of the labelling and its left/right mirror (definitions: docs/evaluation.md).",
+          "", "## By pose class", ""]
+    md.append(markdown_table(
+        ["method", "class", "n", "failed", "label acc strict", "label acc mirror-inv",
+         "reg. correct strict", "reg. correct mirror-inv", "joint median mm (strict)",
+         "joint median mm (mirror-inv)", "joint p90 mm", "curve mm"],
+        [[t["method"], t["pose_class"], t["n"], t["failed"],
+          f"{100 * t['label_acc_strict']:.1f} %", f"{100 * t['label_acc_mirror']:.1f} %",
+          f"{100 * t['reg_correct_strict']:.0f} %", f"{100 * t['reg_correct_mirror']:.0f} %",
+          t["joint_median_mm_strict"], t["joint_median_mm_mirror"], t["joint_p90_mm_mirror"],
+          t["curve_mm_mirror"]] for t in table]))
+    md += ["", *[f"![{p.stem}]({p.name})" for p in plots], ""]
+    # per joint, mirror-invariant, the method
+    md += ["## Joint errors of the method by joint (mirror-invariant, mm)", ""]
+    per = []
+    for j in JOINTS:
+        e = [r["joint_error_by_name"][j] for r in rows
+             if r["method"] == METHOD and j in r.get("joint_error_by_name", {})]
+        if e:
+            per.append([j, len(e), float(np.median(e)), float(np.percentile(e, 90)), float(np.max(e))])
+    md.append(markdown_table(["joint", "n", "median", "p90", "max"], per))
+    md += ["", "## Cases where the method's registration is not correct (mirror-invariant)", ""]
+    bad = [r for r in rows if r["method"] == METHOD and not r.get("reg_correct_mirror", False)]
+    if bad:
+        md.append(markdown_table(
+            ["case", "class", "label acc mirror-inv", "message"],
+            [[r["case"], r["pose_class"], r.get("label_acc_mirror", float("nan")),
+              str(r.get("message", ""))[:160].replace("|", "/")] for r in bad]))
+    else:
+        md.append("None.")
+    md.append("")
+    return "\n".join(md)
+
+
+def run_suite(
+    suite: Suite,
+    out_dir: str | os.PathLike,
+    config: Config | None = None,
+    workers: int = 1,
+    progress: bool = True,
+    overwrite: bool = False,
+    pictures: bool = False,
+    baselines: Sequence[str] | None = None,
+) -> dict:
+    """Run every case of ``suite``; write CSV, a markdown report and plots to ``out_dir``.
+
+    Parameters
+    ----------
+    suite : Suite
+    out_dir : path
+        Written atomically: ``cases.csv`` (one row per case and method),
+        ``by_class.csv``, ``report.md``, ``label_accuracy.png``,
+        ``joint_error_cdf.png``, ``summary.json``, ``config.toml`` and, with
+        ``pictures``, ``cases/<case>/`` with the method's per-frame outputs.
+    config : Config, optional
+        Base config; the suite's own overrides are applied on top.
+    workers : int
+        Processes (cases run in parallel).
+    baselines : sequence of str, optional
+        Default: the suite's.
+
+    Returns
+    -------
+    dict with ``table`` (by class), ``rows``, ``wall_s``.
+    """
+    from tqdm import tqdm
+
+    from . import report
+
+    if workers < 1:
+        raise EigenbodyError(f"--workers: expected a positive number, got {workers}")
+    config = suite_config(suite, config)
+    baselines = tuple(suite.baselines if baselines is None else baselines)
+    methods = (METHOD, *baselines)
+    t0 = time.perf_counter()
+    rows: list[dict] = []
+    with atomic_output_dir(out_dir, overwrite=overwrite) as tmp:
+        pics = str(tmp / "cases") if pictures else None
+        bar = tqdm(total=len(suite.cases), desc=f"suite {suite.name}", unit="case",
+                   disable=not progress)
+        if workers == 1:
+            _init(config)
+            for case in suite.cases:
+                rows += _job(case, baselines, pics)
+                bar.update(1)
+        else:
+            import multiprocessing as mp
+
+            with ProcessPoolExecutor(min(workers, len(suite.cases)), mp_context=mp.get_context("spawn"),
+                                     initializer=_init, initargs=(config,)) as pool:
+                futs = [pool.submit(_job, c, baselines, pics) for c in suite.cases]
+                for f in as_completed(futs):
+                    rows += f.result()
+                    bar.update(1)
+        bar.close()
+        order = {c.case_id: i for i, c in enumerate(suite.cases)}
+        rows.sort(key=lambda r: (order[r["case"]], methods.index(r["method"])))
+        wall = time.perf_counter() - t0
+        table = class_table(rows, methods)
+        csv_rows = [{k: v for k, v in r.items() if not isinstance(v, list | dict)} for r in rows]
+        report.write_csv(tmp / "cases.csv", csv_rows)
+        report.write_csv(tmp / "by_class.csv", table)
+        classes = [c for c in POSE_CLASSES if any(r["pose_class"] == c for r in rows)]
+        plots = report.plot_suite(rows, methods, classes, tmp)
+        (tmp / "report.md").write_text(_markdown(suite, table, rows, methods, wall, workers, plots))
+        (tmp / "config.toml").write_text(dump_config(config))
+        from .pipeline import write_json
+
+        errors = [r for r in rows if "traceback" in r]
+        write_json(tmp / "summary.json", {
+            "suite": suite.name, "source": suite.source, "n_cases": len(suite.cases),
+            "methods": list(methods), "wall_s": wall, "workers": workers,
+            "table": table, "config": config_to_dict(config),
+            "errors": [{"case": r["case"], "method": r["method"], "message": r["message"],
+                        "traceback": r["traceback"]} for r in errors],
+        })
+    return {"table": table, "rows": rows, "wall_s": wall, "methods": methods,
+            "errors": len(errors)}
+
+
+def rows_as_json(rows: Sequence[Mapping]) -> str:
+    return json.dumps(list(rows), default=str)
