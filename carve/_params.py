@@ -1,0 +1,100 @@
+"""The carving parameters: the one place every carve default is written."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+from capture import EigenbodyError
+
+__all__ = ["CarveParams", "OUTSIDE_IMAGE_CHOICES", "METHOD_CHOICES", "KEEP_CHOICES"]
+
+OUTSIDE_IMAGE_CHOICES = ("no_vote", "carve")
+METHOD_CHOICES = ("octree", "dense")
+KEEP_CHOICES = ("largest", "min_size", "all")
+
+
+@dataclass(frozen=True)
+class CarveParams:
+    """Parameters of :func:`carve.carve_frame`.
+
+    Attributes
+    ----------
+    voxel_size_m : float
+        Edge length of a voxel, metres.
+    margin_m : float
+        Added on every side of the automatically computed bounds, metres.
+    outside_image : {"no_vote", "carve"}
+        What a camera does with a voxel whose centre projects outside its image
+        (or lies behind it). ``"no_vote"`` (default): the camera does not vote,
+        so a camera that sees only part of the subject never cuts off what it
+        cannot see; the automatic bounds (the intersection of the silhouette
+        cones) keep the volume finite. ``"carve"``: the camera removes it, for
+        rigs where every camera sees the whole working volume.
+    tolerance : int
+        A voxel survives when at most this many cameras reject it, so that one
+        bad silhouette does not cut off a limb. 0 is the classical visual hull.
+    min_views : int
+        A voxel must project into at least this many images to be kept (with
+        ``"no_vote"`` a voxel that no camera sees would otherwise be kept).
+    method : {"octree", "dense"}
+        ``"octree"``: coarse-to-fine carving, exactly the occupancy of
+        ``"dense"``, the per-voxel numpy reference.
+    keep_components : {"largest", "min_size", "all"}
+        Clean-up: keep only the largest connected component, every component
+        of at least ``min_component_voxels`` voxels, or all of them.
+    min_component_voxels : int
+        Size threshold for ``keep_components="min_size"``.
+    connectivity : {1, 2, 3}
+        Neighbourhood of the connected components and hole filling:
+        1 = 6 face neighbours, 2 = 18, 3 = 26 (faces, edges and corners).
+    fill_holes : bool
+        Fill internal cavities (empty voxels not connected to the outside).
+    reprojection_iou : bool
+        Compute the per-camera reprojection IoU of the result.
+    """
+
+    voxel_size_m: float = 0.02
+    margin_m: float = 0.05
+    outside_image: str = "no_vote"
+    tolerance: int = 0
+    min_views: int = 1
+    method: str = "octree"
+    keep_components: str = "largest"
+    min_component_voxels: int = 27
+    connectivity: int = 3
+    fill_holes: bool = True
+    reprojection_iou: bool = True
+
+    def __post_init__(self) -> None:
+        def bad(name: str, expected: str) -> EigenbodyError:
+            return EigenbodyError(
+                f"CarveParams.{name}: expected {expected}, got {getattr(self, name)!r}"
+            )
+
+        for name in ("voxel_size_m", "margin_m"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise bad(name, "a number")
+        if not self.voxel_size_m > 0 or self.voxel_size_m == float("inf"):
+            raise bad("voxel_size_m", "a positive finite number of metres")
+        if not self.margin_m >= 0 or self.margin_m == float("inf"):
+            raise bad("margin_m", "a finite number of metres >= 0")
+        if self.outside_image not in OUTSIDE_IMAGE_CHOICES:
+            raise bad("outside_image", f"one of {', '.join(OUTSIDE_IMAGE_CHOICES)}")
+        if self.method not in METHOD_CHOICES:
+            raise bad("method", f"one of {', '.join(METHOD_CHOICES)}")
+        if self.keep_components not in KEEP_CHOICES:
+            raise bad("keep_components", f"one of {', '.join(KEEP_CHOICES)}")
+        for name in ("tolerance", "min_views", "min_component_voxels"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise bad(name, "an integer >= 0")
+        if self.connectivity not in (1, 2, 3):
+            raise bad("connectivity", "1, 2 or 3")
+        for name in ("fill_holes", "reprojection_iou"):
+            if not isinstance(getattr(self, name), bool):
+                raise bad(name, "True or False")
+
+    def to_dict(self) -> dict:
+        """The parameters as a JSON-ready dict."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
