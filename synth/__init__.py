@@ -6,6 +6,7 @@ Conventions: ``docs/synth.md`` and ``docs/conventions.md``.
 """
 
 from ._body import FINE_PARTS, Body, body_from_truth, pose_body, voxelize_body
+from ._noise import Noise, apply_noise
 from ._params import DEFAULTS, SynthParams
 from ._pose import (
     DOF_LIMITS_DEG,
@@ -28,6 +29,7 @@ from ._rig import (
 )
 from ._solids import Ellipsoid, RoundCone, solid_from_dict
 from ._subject import SUBJECT_RANGES, Subject, default_subject, dimensions, random_subject
+from ._synthesize import SEQUENCES, pose_sequence, synthesize
 
 __all__ = [
     "SynthParams",
@@ -64,4 +66,9 @@ __all__ = [
     "look_at_camera",
     "intrinsics_from_fov",
     "perturb_rig",
+    "Noise",
+    "apply_noise",
+    "synthesize",
+    "SEQUENCES",
+    "pose_sequence",
 ]
