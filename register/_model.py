@@ -126,7 +126,8 @@ class AxisCue:
     - ``"bend"``: the side towards which the bends of ``parts`` point (knees
       point forward), times ``sign``.
 
-    ``weight`` scales the cue when several are combined.
+    Forward cues are tried in order; the first that finds anything decides.
+    ``weight`` is kept for up cues, which are summed.
     """
 
     kind: str
@@ -146,9 +147,9 @@ class BodyModel:
         ``parts[0]`` is the root.
     joints : tuple of JointSpec
     up_cues, forward_cues : tuple of AxisCue
-        Combined in order of reliability: the first cue that gives a usable
-        axis wins (see ``register._sides``). The subject's left is
-        ``up x forward``.
+        Up cues are summed (weighted); forward cues are tried in order and
+        the first that finds anything decides (see ``register._sides``). The
+        subject's left is ``up x forward``.
     description : str
     """
 

@@ -374,18 +374,23 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     if leftover:
         msg.append(f"segments left out: {leftover} ({fill_info['absorbed_segments']} absorbed into "
                    "neighbouring parts)")
-    brk = [k for k, v in best.terms["parts"].items()
-           if any(scorer.breakable[s] for s in v["segments"])]
-    broken = [c for c in best.terms["contacts"]
-              if scorer.breakable[c["a"][0]] or scorer.breakable[c["b"][0]]]
-    if broken:
-        msg.append(f"Type 2 chains broken at a contact: {len(broken)} connection(s) "
-                   f"(parts on breakable segments: {', '.join(brk)})")
+    contact_ends = {tuple(c[k]) for c in best.terms["contacts"] for k in ("a", "b")}
+    loops = []
+    for name, t in best.terms["parts"].items():
+        c = chains[t["chain"]]
+        d = c.ends[1 - t["orientation"]]
+        if name != model.root.name and (d.segment_id, d.end) in contact_ends \
+                and c.breakable[1 - t["orientation"]]:
+            loops.append(name)
+    if best.terms["contacts"]:
+        msg.append(f"{len(best.terms['contacts'])} end connection(s) treated as contacts (pseudo "
+                   "joints)" + (f"; loop-back (Type 2) chains broken at their distal end: "
+                                f"{', '.join(loops)}" if loops else ""))
     msg.append(sides["message"])
     info.update(
         seconds=time.perf_counter() - t0, seconds_enumerate=t_enum - t0, fill=fill_info,
         axes={k: sides[k].tolist() for k in ("up", "forward", "left") if sides[k] is not None},
-        renamed_sides=dict(rename),
+        renamed_sides=dict(rename), loop_backs=loops,
     )
     return Registration(
         ok=True, message="; ".join(msg), labels=labels, best=best, candidates=tuple(cands),

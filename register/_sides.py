@@ -95,9 +95,10 @@ def _bend_cue(cue: AxisCue, model: BodyModel, skel, up, stature, params):
             continue
         specs = [j for j in model.joints if j.part == name and j.kind == "bend"]
         window, chord_end = (specs[0].window, specs[0].chord_end) if specs else ((0.2, 0.8), 1.0)
-        p, dist, _ = bend_point(c, window, chord_end)
-        if dist < params.straight_limb_ratio * stature:
-            continue
+        p, dist, frac = bend_point(c, window, chord_end)
+        inner = window[0] + 0.02 < frac < window[1] - 0.02
+        if dist < params.straight_limb_ratio * stature or not inner:
+            continue  # straight, or the largest deviation sits at the window's edge: no bend
         a, b = c[0], point_at_fraction(c, chord_end)
         e = _unit(b - a)
         if e is None:
@@ -119,23 +120,20 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
     total = np.zeros(3)
     wsum = 0.0
     notes = []
-    for cue in model.forward_cues:
+    for cue in model.forward_cues:  # in order: the first cue that finds anything decides
+        found = []
         if cue.kind == "junctions":
             a, b = cue.parts
             if a in junctions and b in junctions:
                 v = junctions[b] - junctions[a]
                 v = v - (v @ up) * up
                 if np.linalg.norm(v) >= params.side_min_offset_ratio * stature:
-                    total += cue.weight * _unit(v)
-                    wsum += cue.weight
-                    notes.append(f"{a}->{b}")
-            continue
-        if cue.kind == "feet":
+                    found.append((f"{a}->{b}", v))
+        elif cue.kind == "feet":
             found = _feet_cue(cue, skel, points, up, stature, params)
         elif cue.kind == "bend":
             found = _bend_cue(cue, model, skel, up, stature, params)
         else:  # "limbs" as a forward cue: the limbs' mean direction, proximal to distal
-            found = []
             for name in cue.parts:
                 if name in skel:
                     v = skel[name][-1] - skel[name][0]
@@ -143,9 +141,11 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
                     if np.linalg.norm(v) >= params.side_min_offset_ratio * stature:
                         found.append((name, cue.sign * v))
         for name, off in found:
-            total += cue.weight * _unit(off)
-            wsum += cue.weight
-            notes.append(f"{cue.kind} of {name}")
+            total += _unit(off)
+            wsum += 1.0
+            notes.append(f"{cue.kind} of {name}" if cue.kind != "junctions" else name)
+        if found:
+            break
     fwd = _unit(total - (total @ up) * up) if wsum > 0 else None
     agreement = float(np.linalg.norm(total) / wsum) if wsum > 0 else 0.0
     left = _unit(np.cross(up, fwd)) if fwd is not None else None
