@@ -57,15 +57,43 @@ class Chain:
         return tuple(s for s, _ in self.pieces)
 
 
-def connection_table(seg: Segmentation) -> dict[frozenset, float]:
-    """{frozenset({ChainEnd, ChainEnd}): probability} of the end graph (the max if repeated)."""
+def connection_table(seg: Segmentation, geometric_probability: float = 0.0,
+                     geometric_scale: float = 1.0, min_probability: float = 0.0):
+    """Connection probabilities between chain ends.
+
+    Returns ``({frozenset({ChainEnd, ChainEnd}): probability}, n_geometric)``:
+    the end graph's connections (the max if repeated), plus, for pairs of ends
+    of different segments that the end graph does not join, a weak 3-D
+    proximity link ``geometric_probability * exp(-d**2 / (2 s**2))`` with
+    ``s = geometric_scale * (thickness_a + thickness_b)`` when it reaches
+    ``min_probability``.
+    """
     out: dict[frozenset, float] = {}
     for c in seg.end_graph.connections:
         if c.a == c.b:
             continue
         k = frozenset((c.a, c.b))
         out[k] = max(out.get(k, 0.0), float(c.probability))
-    return out
+    n_geo = 0
+    if geometric_probability > 0 and len(seg.segments) > 1:
+        ends = [(ChainEnd(s.segment_id, e), np.asarray(s.ends_world[e], np.float64),
+                 float(s.mean_thickness_m)) for s in seg.segments for e in (0, 1)]
+        for i in range(len(ends)):
+            for j in range(i + 1, len(ends)):
+                a, pa, ta = ends[i]
+                b, pb, tb = ends[j]
+                if a.segment_id == b.segment_id:
+                    continue
+                k = frozenset((a, b))
+                if k in out:
+                    continue
+                sig = geometric_scale * max(ta + tb, 1e-9)
+                d = float(np.linalg.norm(pa - pb))
+                p = geometric_probability * float(np.exp(-0.5 * (d / sig) ** 2))
+                if p >= min_probability and p > 0:
+                    out[k] = p
+                    n_geo += 1
+    return out, n_geo
 
 
 def oriented_curve(curve: np.ndarray, reverse: bool) -> np.ndarray:

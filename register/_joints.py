@@ -84,28 +84,61 @@ def bend_point(curve: np.ndarray, window: tuple[float, float],
     return pts[i], float(d[i]), float(u[i] / total)
 
 
+def _arc_position(curve: np.ndarray, point: np.ndarray) -> float:
+    """Arc length of the curve sample nearest ``point``."""
+    s = _cumlen(curve)
+    return float(s[int(np.argmin(np.linalg.norm(curve - point, axis=1)))])
+
+
+def sub_curve(curve: np.ndarray, upto_m: float) -> np.ndarray:
+    """The curve from its start to arc length ``upto_m``."""
+    s = _cumlen(curve)
+    upto = float(np.clip(upto_m, 0.0, s[-1]))
+    keep = s < upto
+    end = np.array([np.interp(upto, s, curve[:, k]) for k in range(3)])
+    out = np.concatenate([curve[keep], end[None]], axis=0)
+    return out if len(out) >= 2 else np.stack([curve[0], end])
+
+
 def joint_position(spec: JointSpec, curve: np.ndarray, stature_m: float,
-                   params: RegisterParams) -> tuple[np.ndarray, str]:
-    """One joint from its rule; returns (position (3,), how it was found)."""
+                   params: RegisterParams, others: dict | None = None) -> tuple[np.ndarray, str]:
+    """One joint from its rule; returns (position (3,), how it was found).
+
+    ``others``: joints of the same part already found (for ``chord_joint``).
+    """
     if spec.kind in ("proximal", "distal"):
         end = curve[0] if spec.kind == "proximal" else curve[-1]
         p = end + spec.extend_ratio * stature_m * end_tangent(curve, spec.kind)
         return p, spec.kind
+    if spec.kind == "from_distal":
+        total = _cumlen(curve)[-1]
+        d = spec.extend_ratio * stature_m
+        return point_at_fraction(curve, (total - d) / total if total > 0 else 0.0), "from_distal"
     if spec.kind == "fraction":
         return point_at_fraction(curve, spec.fraction), "fraction"
-    p, dist, _f = bend_point(curve, spec.window, spec.chord_end)
-    if dist < params.straight_limb_ratio * stature_m:
-        return point_at_fraction(curve, spec.fraction), "straight: prior fraction"
+    c = curve
+    chord_end = spec.chord_end
+    if spec.chord_joint is not None and others and spec.chord_joint in others:
+        c = sub_curve(curve, _arc_position(curve, others[spec.chord_joint]))
+        chord_end = 1.0
+    p, dist, frac = bend_point(c, spec.window, chord_end)
+    inner = spec.window[0] + 0.02 < frac < spec.window[1] - 0.02
+    if dist < params.straight_limb_ratio * stature_m or not inner:
+        return point_at_fraction(c, spec.fraction), "straight: prior fraction"
     return p, "bend"
 
 
 def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: float,
                     params: RegisterParams) -> dict[str, np.ndarray]:
-    """Joints (name -> (3,) float64 world metres) for every joint whose part was found."""
+    """Joints (name -> (3,) float64 world metres) for every joint whose part was found.
+
+    Bend joints are computed last, so that their ``chord_joint`` is known.
+    """
     out: dict[str, np.ndarray] = {}
-    for spec in model.joints:
+    specs = sorted(model.joints, key=lambda j: j.kind == "bend")
+    for spec in specs:
         curve = skel.get(spec.part)
         if curve is None or len(curve) < 2:
             continue
-        out[spec.name] = joint_position(spec, curve, stature_m, params)[0]
-    return out
+        out[spec.name] = joint_position(spec, curve, stature_m, params, out)[0]
+    return {j.name: out[j.name] for j in model.joints if j.name in out}

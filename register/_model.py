@@ -39,7 +39,7 @@ __all__ = [
     "builtin_model_path",
 ]
 
-_JOINT_KINDS = ("proximal", "distal", "fraction", "bend")
+_JOINT_KINDS = ("proximal", "distal", "from_distal", "fraction", "bend")
 _AXIS_KINDS = ("junctions", "limbs", "feet", "bend")
 
 
@@ -95,11 +95,16 @@ class JointSpec:
       stature`` further outwards along the end tangent (negative = inwards).
       This is how the chain end, which segmentation leaves at the edge of the
       junction voxels, is moved to where the anatomical joint sits.
+    - ``"from_distal"``: the point ``extend_ratio * stature`` of arc length in
+      from the distal end (the wrist behind the hand, the ankle behind the
+      toes).
     - ``"fraction"``: the point at arc-length fraction ``fraction``.
     - ``"bend"``: the point of the curve, between arc fractions ``window``,
       farthest from the chord from the proximal end to the point at arc
       fraction ``chord_end`` (the elbow / knee; ``chord_end`` < 1 keeps a
-      foot or hand bent at the distal end out of the chord). When the
+      foot or hand bent at the distal end out of the chord), or, when
+      ``chord_joint`` names another joint of the same part, the sub-curve up to
+      that joint (``window`` and ``fraction`` then refer to it). When the
       limb is straight (the bend is smaller than the registration parameter
       ``straight_limb_ratio * stature``) the point at ``fraction`` is used.
     """
@@ -111,6 +116,7 @@ class JointSpec:
     extend_ratio: float = 0.0
     window: tuple[float, float] = (0.15, 0.85)
     chord_end: float = 1.0
+    chord_joint: str | None = None
 
 
 @dataclass(frozen=True)
@@ -266,6 +272,13 @@ def _validate(m: BodyModel) -> None:
                 hi < j.chord_end <= 1.0):
             raise _err(m.name, f"joint {j.name!r}: fraction, window and chord_end must lie in [0, 1] "
                        "with window[1] < chord_end")
+    jnames = {j.name: j for j in m.joints}
+    for j in m.joints:
+        if j.chord_joint is not None:
+            o = jnames.get(j.chord_joint)
+            if o is None or o.part != j.part or o.kind == "bend":
+                raise _err(m.name, f"joint {j.name!r}: chord_joint {j.chord_joint!r} must be a "
+                           "non-bend joint of the same part")
     for c in m.up_cues + m.forward_cues:
         if c.kind not in _AXIS_KINDS:
             raise _err(m.name, f"axis cue kind must be one of {_AXIS_KINDS}, found {c.kind!r}")
@@ -313,6 +326,7 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 extend_ratio=float(j.get("extend_ratio", 0.0)),
                 window=tuple(float(x) for x in j.get("window", (0.15, 0.85))),
                 chord_end=float(j.get("chord_end", 1.0)),
+                chord_joint=None if j.get("chord_joint") is None else str(j["chord_joint"]),
             )
             for j in d.get("joints", ())
         )

@@ -23,6 +23,18 @@ class RegisterParams:
     least this probable; weaker connections prune the candidate (the paper's
     "cut down the number of permutations")."""
 
+    geometric_link_probability: float = 0.5
+    """Chain ends the end graph did not join but that lie close in 3-D get a weak
+    connection of up to this probability (0 turns it off). Segmentation joins
+    ends closer than a fixed distance, but where a thin limb meets a thick
+    trunk the limb's end sits about a trunk half-width from the trunk chain's
+    end (shoulders beside the neck), often beyond that distance."""
+
+    geometric_link_scale: float = 1.5
+    """... the weak connection is ``geometric_link_probability * exp(-d**2 / (2
+    s**2))`` with ``s = scale * (thickness_a + thickness_b)``, ``d`` the 3-D
+    distance between the two ends."""
+
     missing_part_probability: float = 1e-4
     """Factor for each part of the model that no segment plays (fewer segments
     than parts: the registration is kept, with this penalty, and says which

@@ -326,7 +326,9 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     if not seg.segments:
         return _fail(seg, model, "segmentation has no segments, nothing to register", info)
 
-    conn = connection_table(seg)
+    conn, n_geo = connection_table(seg, params.geometric_link_probability,
+                                   params.geometric_link_scale, params.min_connection_probability)
+    info["geometric_links"] = n_geo
     chains = build_chains(seg, conn, params.merge_min_probability, params.merge_max_thickness_ratio,
                           params.max_merge_pieces)
     scorer = _Scorer(seg, model, params, chains, conn)

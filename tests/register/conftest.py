@@ -168,3 +168,108 @@ def make_seg():
 @pytest.fixture
 def human():
     return human_chains
+
+
+def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, split=None):
+    """A segmentation built from synth's per-voxel part truth (an oracle for the segment stage).
+
+    Each truth part is one segment; voxels within ``gap_voxels`` of another
+    part are left unassigned (segmentation leaves junction voxels that way).
+    Site values are geodesic distances (through the part's voxels) from the
+    part's interface with the trunk (the trunk: from its interface with the
+    legs), the curve the centroids of 16 bins of site value. Ends closer than
+    ``link_m`` are joined with probability ``exp(-(d / sigma_m)**2 / 2)``.
+    ``split``: {part id: fraction}: cut that part's segment in two.
+
+    Returns (Segmentation, grid origin, occupancy, truth labels per node).
+    """
+    from scipy import ndimage
+    from scipy.sparse.csgraph import dijkstra
+
+    from register._labels import node_graph
+    from synth import voxelize_body
+
+    origin, occ, lab = voxelize_body(body, voxel_m)
+    idx = np.argwhere(occ).astype(np.int64)
+    pts = origin + voxel_m * idx
+    tl = lab[tuple(idx.T)].astype(np.int64)
+    n = len(idx)
+    owner = tl.copy()
+    st = np.ones((3,) * 3, bool)
+    for p in range(1, 7):
+        other = ndimage.binary_dilation((lab > 0) & (lab != p), st, iterations=gap_voxels)
+        owner[(tl == p) & other[tuple(idx.T)]] = -1
+    g = node_graph(idx, voxel_m)
+    segs = []
+    seg_id = np.full(n, -1, np.int64)
+    site = np.full(n, np.nan)
+    pieces = []
+    for p in range(1, 7):
+        nodes = np.flatnonzero(owner == p)
+        if len(nodes) < 5:
+            continue
+        sub = g[nodes][:, nodes]
+        # source: the part's nodes next to the trunk (for the trunk: next to the legs)
+        near_lab = (5, 6) if p == 1 else (1,)
+        mask = np.isin(lab, near_lab)
+        near = ndimage.binary_dilation(mask, st, iterations=gap_voxels + 1)[tuple(idx[nodes].T)]
+        src = np.flatnonzero(near)
+        if len(src) == 0:
+            src = np.array([0])
+        d = dijkstra(sub, directed=False, indices=src, min_only=True)
+        ok = np.isfinite(d)
+        nodes, d = nodes[ok], d[ok]
+        cuts = [(0.0, 1.0)]
+        if split and p in split:
+            f = split[p]
+            cuts = [(0.0, f - 0.04), (f + 0.04, 1.0)]
+        for lo_f, hi_f in cuts:
+            m = (d >= lo_f * d.max()) & (d <= hi_f * d.max())
+            nn, dd = nodes[m], d[m]
+            bins = np.linspace(dd.min(), dd.max() + 1e-9, 17)
+            which = np.digitize(dd, bins) - 1
+            curve, ct = [], []
+            for b in range(16):
+                mm = which == b
+                if mm.any():
+                    curve.append(pts[nn[mm]].mean(axis=0))
+                    ct.append(dd[mm].mean())
+            curve = np.array(curve)
+            if len(curve) < 2:
+                continue
+            dist, _, _ = _poly_dist(pts[nn], curve)
+            th = float(np.median(dist))
+            k = len(segs)
+            seg_id[nn] = k
+            site[nn] = dd
+            pieces.append(p)
+            segs.append(Segment(
+                segment_id=k, seg_type=1, nodes=nn, site_t=dd, curve_world=curve,
+                curve_t=np.array(ct), length_m=float(np.sum(np.linalg.norm(np.diff(curve, axis=0), axis=1))),
+                thickness_m=np.full(len(curve), th), mean_thickness_m=th,
+                ends_world=np.stack([curve[0], curve[-1]]), ends_eig=np.zeros((2, 6)),
+            ))
+    ends = [(k, e, s.ends_world[e]) for k, s in enumerate(segs) for e in (0, 1)]
+    conns = []
+    for a in range(len(ends)):
+        for b in range(a + 1, len(ends)):
+            ka, ea, pa = ends[a]
+            kb, eb, pb = ends[b]
+            dd = float(np.linalg.norm(pa - pb))
+            if ka != kb and dd < link_m:
+                conns.append(EndConnection(ChainEnd(ka, ea), ChainEnd(kb, eb),
+                                           float(np.exp(-0.5 * (dd / sigma_m) ** 2)), dd, dd))
+    connected = {(c.a.segment_id, c.a.end) for c in conns} | {(c.b.segment_id, c.b.end) for c in conns}
+    segs = [Segment(**{**s.__dict__, "seg_type": 2 if ((k, 0) in connected and (k, 1) in connected) else 1})
+            for k, s in enumerate(segs)]
+    seg = Segmentation(
+        ok=True, message="oracle from synth truth", node_index=idx, points_world=pts,
+        embedding=np.zeros((n, 6)), eigenvalues=np.ones(6), segment_id=seg_id, site_t=site,
+        segments=tuple(segs), end_graph=EndGraph(tuple(conns), tuple(s.seg_type == 2 for s in segs)),
+    )
+    return seg, origin, occ, tl, pieces
+
+
+@pytest.fixture
+def oracle_seg():
+    return truth_segmentation
