@@ -10,10 +10,10 @@ takes them unchanged; only the way voxels are cut into chains differs.
     cluster is a segment; its site value is the projection on the cluster's
     first principal axis in eigenspace.
 ``geodesic``
-    Level sets of the geodesic distance from the body's centre, as in
-    Chu et al. 2003 (Isomap-style intrinsic distance) and Reeb-graph
-    skeletonisation: nodes are binned by geodesic distance from the node
-    nearest the centroid; the connected pieces of each bin are linked to the
+    Level sets of the geodesic distance, as in Chu et al. 2003 (Isomap-style
+    intrinsic distance) and Reeb-graph skeletonisation: nodes are binned by
+    geodesic distance from the highest node (usually the top of the head);
+    the connected pieces of each bin are linked to the
     pieces of the next bin they touch; maximal unbranched runs of pieces are
     segments, with the geodesic distance as site value. Self-contact shortcuts
     the geodesic distance, which is the failure the paper's method addresses.
@@ -35,6 +35,7 @@ __all__ = [
     "kmeans_partition",
     "geodesic_partition",
     "segment_baseline",
+    "segmentation_from_partition",
 ]
 
 #: Names of the baselines, in report order.
@@ -116,7 +117,7 @@ def _distance_graph(W: sp.spmatrix, points_world: np.ndarray) -> sp.csr_matrix:
 
 def geodesic_partition(W: sp.spmatrix, points_world: np.ndarray,
                        params: BaselineParams | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Chains from level sets of the geodesic distance from the centre (Reeb graph).
+    """Chains from level sets of the geodesic distance from the top (Reeb graph).
 
     Parameters
     ----------
@@ -130,14 +131,15 @@ def geodesic_partition(W: sp.spmatrix, points_world: np.ndarray,
     segment_id : (n,) int64
         Segment of each node (0..m-1).
     site_t : (n,) float64
-        Geodesic distance from the centre (metres), increasing outwards along
-        each chain (negative on one half of the chain through the centre).
+        Geodesic distance from the root (metres): increases along each chain.
     """
     p = params or BaselineParams()
     pts = np.asarray(points_world, np.float64)
     n = len(pts)
     D = _distance_graph(W, pts)
-    root = int(np.argmin(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))
+    # the root is an extremity, the highest node (+z is up): for most poses the top of the
+    # head, so that the level sets branch at the shoulders and at the hips
+    root = int(np.argmax(pts[:, 2]))
     g = dijkstra(D, directed=False, indices=root)
     g[~np.isfinite(g)] = np.nanmax(g[np.isfinite(g)]) if np.isfinite(g).any() else 0.0
     level = np.floor(g / p.level_m).astype(np.int64)
@@ -172,20 +174,9 @@ def geodesic_partition(W: sp.spmatrix, points_world: np.ndarray,
         else:
             chain[a] = next_id
             next_id += 1
-    # the centre sits inside the trunk: when the root piece has two children (up and
-    # down the trunk), the two chains and the root are one chain through the centre,
-    # with site values negated on one side so that they increase along it
-    site_t = g.copy()
-    r = piece[root]
-    kids = nbrs[r][piece_level[nbrs[r]] == 1]
-    if kids.size == 2:
-        c1, c2 = chain[kids[0]], chain[kids[1]]
-        on_c2 = chain[piece] == c2
-        site_t[on_c2] = -g[on_c2]
-        chain[(chain == c2) | (np.arange(n_pieces) == r)] = c1
     seg = chain[piece]
     seg = _merge_small(seg, D, max(2, int(p.min_segment_fraction * n)))
-    return seg, site_t
+    return seg, g
 
 
 def _merge_small(seg: np.ndarray, D: sp.spmatrix, min_nodes: int) -> np.ndarray:
@@ -233,5 +224,68 @@ def segment_baseline(method: str, segmentation, params: BaselineParams | None = 
         seg_id, t = geodesic_partition(W, segmentation.points_world, p)
     else:
         raise EigenbodyError(f"baseline: expected one of {', '.join(BASELINES)}, got {method!r}")
-    return segment.segmentation_from_partition(segmentation, seg_id, t, sp_,
-                                               message=f"{method} baseline")
+    return segmentation_from_partition(segmentation, seg_id, t, sp_, f"{method} baseline")
+
+
+def _spacing(node_index: np.ndarray, points_world: np.ndarray) -> float:
+    """Node spacing (metres) from the grid indices and positions of the nodes."""
+    ext_i = np.ptp(node_index, axis=0).astype(float)
+    ext_p = np.ptp(points_world, axis=0)
+    ok = ext_i > 0
+    return float(np.median(ext_p[ok] / ext_i[ok])) if ok.any() else 1.0
+
+
+def segmentation_from_partition(segmentation, segment_id: np.ndarray, site_t: np.ndarray,
+                                segment_params, message: str):
+    """A :class:`segment.Segmentation` of the same nodes cut by ``segment_id``.
+
+    Segment records (curve, length, thickness, ends) and the end graph are
+    built by the segment stage's own code, so that a baseline differs from
+    the method only in the partition. Every baseline segment is Type 1 (the
+    baselines have no notion of a loop-back).
+
+    Parameters
+    ----------
+    segmentation : segment.Segmentation
+        Gives the nodes, positions, eigenmap.
+    segment_id : (n,) int64
+        Segment of each node (-1 = unassigned).
+    site_t : (n,) float64
+        Position of each node along its segment.
+    """
+    import segment
+
+    # The record builder is segment's private helper (segment exposes build_end_graph but
+    # not yet the per-segment builder); using it keeps curve and thickness definitions
+    # identical to the method's.
+    from segment._segment import _make_segment
+
+    seg_id = np.asarray(segment_id, np.int64).copy()
+    ids = [i for i in np.unique(seg_id) if i >= 0]
+    remap = {old: new for new, old in enumerate(ids)}
+    seg_id = np.array([remap.get(int(i), -1) for i in seg_id], np.int64)
+    site = np.asarray(site_t, np.float64).copy()
+    pts = segmentation.points_world
+    Y = segmentation.embedding
+    segments = tuple(
+        _make_segment(i, 1, np.flatnonzero(seg_id == i), site, pts, Y, segment_params)
+        for i in range(len(ids))
+    )
+    for sg in segments:
+        site[sg.nodes] = sg.site_t
+    end_graph = segment.build_end_graph(segments, len(seg_id),
+                                        _spacing(segmentation.node_index, pts), segment_params)
+    return segment.Segmentation(
+        ok=bool(segments),
+        message=f"{message}: {len(segments)} segment(s) from {len(seg_id)} nodes",
+        node_index=segmentation.node_index,
+        points_world=pts,
+        embedding=Y,
+        eigenvalues=segmentation.eigenvalues,
+        segment_id=seg_id,
+        site_t=site,
+        segments=segments,
+        end_graph=end_graph,
+        dropped_components=segmentation.dropped_components,
+        info={"baseline": message},
+    )

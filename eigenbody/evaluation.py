@@ -57,7 +57,7 @@ class Case:
         ``<block>-<pose>-s<subject>``.
     block, pose, pose_class : str
     subject : int
-        Seed of ``synth.random_subject``.
+        Subject seed given to ``synth.synthesize`` (``random_subject(seed, "any")``).
     rig : dict
         Keyword arguments of ``synth.ring_rig``.
     noise : dict or None
@@ -154,8 +154,7 @@ def _synth_case(case: Case):
     rig = synth.ring_rig(**case.rig)
     rng = np.random.default_rng(case.seed)
     heading_deg = float(rng.uniform(-180.0, 180.0))
-    subject = synth.random_subject(case.subject)
-    cap = synth.synthesize(pose=case.pose, subject=subject, rig=rig, frames=1,
+    cap = synth.synthesize(pose=case.pose, subject=case.subject, rig=rig, frames=1,
                            noise=case.noise, seed=case.seed, heading_deg=heading_deg)
     return cap, heading_deg
 

@@ -225,14 +225,10 @@ def frame_summary(result: FrameResult, score=None) -> dict:
         "timings_s": dict(result.timings_s),
     }
     if c is not None:
-        out["carve"] = {
-            "ok": bool(c.ok),
-            "message": c.message,
-            "n_voxels": int(c.n_voxels),
-            "volume_m3": float(c.volume_m3),
-            "reprojection_iou": _clean(dict(c.reprojection_iou) if isinstance(c.reprojection_iou, dict)
-                                       else c.reprojection_iou),
-        }
+        fig = c.figures()
+        out["carve"] = {k: fig[k] for k in ("ok", "message", "n_voxels", "volume_m3", "voxel_size_m",
+                                            "shape", "reprojection_iou_mean", "reprojection_iou_min",
+                                            "reprojection_iou", "cleanup") if k in fig}
     s = result.segmentation
     if s is not None:
         out["segment"] = {
@@ -269,7 +265,6 @@ def write_frame_outputs(result: FrameResult, rig: Rig, frame: Frame, out_dir: Pa
     What is written depends on how far the frame got: a frame that stopped at
     ``segment`` still gets its grid, mesh and pictures of the voxels.
     """
-    import carve  # noqa: F401  (VoxelGrid export lives there)
     import register
     import segment
 
@@ -295,7 +290,7 @@ def write_frame_outputs(result: FrameResult, rig: Rig, frame: Frame, out_dir: Pa
             labels=volume,
         )
         if p.mesh and grid.count > 0:
-            grid.to_mesh_ply(out_dir / "mesh.ply")
+            grid.write_mesh(out_dir / "mesh.ply")
     if reg is not None and result.ok:
         register.write_joints_json(out_dir / "joints.json", reg)
         write_json(out_dir / "skeleton.json", {

@@ -37,13 +37,13 @@ def run(args: argparse.Namespace) -> int:
 
     if args.pose not in synth.POSES:
         raise EigenbodyError(f"--pose: unknown pose {args.pose!r}; synth has {', '.join(synth.POSES)}")
-    t0 = time.perf_counter()
-    rig = synth.ring_rig(n_cameras=DEMO_CAMERAS, width=DEMO_SIZE[0], height=DEMO_SIZE[1])
-    cap = synth.synthesize(pose=args.pose, subject=synth.default_subject(), rig=rig, frames=1,
-                           seed=0, heading_deg=DEMO_HEADING_DEG)
-    t_synth = time.perf_counter() - t0
     config = default_config()
     with atomic_output_dir(args.out, overwrite=args.overwrite) as tmp:
+        t0 = time.perf_counter()
+        rig = synth.ring_rig(n_cameras=DEMO_CAMERAS, width=DEMO_SIZE[0], height=DEMO_SIZE[1])
+        cap = synth.synthesize(pose=args.pose, subject=synth.default_subject(), rig=rig, frames=1,
+                               seed=0, heading_deg=DEMO_HEADING_DEG)
+        t_synth = time.perf_counter() - t0
         write_capture(tmp / "capture", cap)
         run = run_capture(read_capture(tmp / "capture"), tmp / "results", config, workers=1,
                           progress=False)
