@@ -82,6 +82,11 @@ class RegisterParams:
     this times the stature; the left/right call is confident when a cue counts
     and the two limbs of each pair lie clearly on either side (see below)."""
 
+    side_min_bend_ratio: float = 0.035
+    """A bend cue (knees point forward) counts only for a bend at least this times
+    the stature off the limb's chord: straight legs have spurious bends of a
+    few centimetres in any direction."""
+
     side_min_separation_ratio: float = 0.02
     """Left/right is confident for a pair only if the two limbs' proximal ends are
     this far apart (times stature) along the left axis."""

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._joints import bend_point, point_at_fraction
+from ._joints import bend_point, joint_position, point_at_fraction, sub_curve
 from ._model import AxisCue, BodyModel
 from ._params import RegisterParams
 
@@ -66,25 +66,41 @@ def _up(model: BodyModel, skel: dict, junctions: dict):
     return _unit(total), used
 
 
-def _feet_cue(cue: AxisCue, skel, points, up, stature, params):
+def _feet_cue(cue: AxisCue, model: BodyModel, skel, points, up, stature, params):
+    """Toes point forward: the foot (the limb's nodes beyond its distal joint) sticks out of
+    the line of the shin towards the front. Returns [(part, offset (3,))], offset
+    perpendicular to the shin and to up, metres."""
     out = []
     for name in cue.parts:
-        if name not in skel or name not in points or len(points[name]) == 0:
+        c = skel.get(name)
+        if c is None or name not in points or len(points[name]) == 0:
+            continue
+        specs = {j.kind: j for j in model.joints if j.part == name}
+        ank_spec = specs.get("from_distal")
+        if ank_spec is None:
+            continue
+        ankle = joint_position(ank_spec, c, stature, params)[0]
+        knee = point_at_fraction(c, 0.5)
+        shin = _unit(ankle - knee)
+        if shin is None:
             continue
         pts = points[name]
-        h = pts @ up
-        hmin = h.min()
-        if skel[name][-1] @ up - hmin > 0.12 * stature:
-            continue  # the distal end is not the lowest part of the limb: no foot to read
-        foot = pts[h < hmin + 0.05 * stature]
-        shin = pts[(h > hmin + 0.08 * stature) & (h < hmin + 0.16 * stature)]
-        if len(foot) == 0 or len(shin) == 0:
+        # nodes past the ankle: nearer the curve's distal end than the ankle along the shin
+        beyond = pts[(pts - ankle) @ shin > -0.01 * stature]
+        if len(beyond) < 3:
             continue
-        off = foot.mean(axis=0) - shin.mean(axis=0)
+        off = beyond.mean(axis=0) - ankle
+        off -= (off @ shin) * shin
         off -= (off @ up) * up
         if np.linalg.norm(off) >= params.side_min_offset_ratio * stature:
             out.append((name, off))
     return out
+
+
+def _arc_to(curve, point):
+    d = np.linalg.norm(np.diff(curve, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(d)])
+    return s[int(np.argmin(np.linalg.norm(curve - point, axis=1)))]
 
 
 def _bend_cue(cue: AxisCue, model: BodyModel, skel, up, stature, params):
@@ -95,9 +111,14 @@ def _bend_cue(cue: AxisCue, model: BodyModel, skel, up, stature, params):
             continue
         specs = [j for j in model.joints if j.part == name and j.kind == "bend"]
         window, chord_end = (specs[0].window, specs[0].chord_end) if specs else ((0.2, 0.8), 1.0)
+        ends = [j for j in model.joints if specs and j.name == specs[0].chord_joint]
+        if ends:
+            stop = joint_position(ends[0], c, stature, params)[0]
+            c = sub_curve(c, float(_arc_to(c, stop)))
+            chord_end = 1.0
         p, dist, frac = bend_point(c, window, chord_end)
         inner = window[0] + 0.02 < frac < window[1] - 0.02
-        if dist < params.straight_limb_ratio * stature or not inner:
+        if dist < params.side_min_bend_ratio * stature or not inner:
             continue  # straight, or the largest deviation sits at the window's edge: no bend
         a, b = c[0], point_at_fraction(c, chord_end)
         e = _unit(b - a)
@@ -120,7 +141,7 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
     total = np.zeros(3)
     wsum = 0.0
     notes = []
-    for cue in model.forward_cues:  # in order: the first cue that finds anything decides
+    for cue in model.forward_cues:  # every cue votes with its offset (metres) times its weight
         found = []
         if cue.kind == "junctions":
             a, b = cue.parts
@@ -130,7 +151,7 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
                 if np.linalg.norm(v) >= params.side_min_offset_ratio * stature:
                     found.append((f"{a}->{b}", v))
         elif cue.kind == "feet":
-            found = _feet_cue(cue, skel, points, up, stature, params)
+            found = _feet_cue(cue, model, skel, points, up, stature, params)
         elif cue.kind == "bend":
             found = _bend_cue(cue, model, skel, up, stature, params)
         else:  # "limbs" as a forward cue: the limbs' mean direction, proximal to distal
@@ -141,13 +162,11 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
                     if np.linalg.norm(v) >= params.side_min_offset_ratio * stature:
                         found.append((name, cue.sign * v))
         for name, off in found:
-            total += _unit(off)
-            wsum += 1.0
+            total += cue.weight * off
+            wsum += cue.weight * float(np.linalg.norm(off))
             notes.append(f"{cue.kind} of {name}" if cue.kind != "junctions" else name)
-        if found:
-            break
     fwd = _unit(total - (total @ up) * up) if wsum > 0 else None
-    agreement = float(np.linalg.norm(total) / wsum) if wsum > 0 else 0.0
+    agreement = float(np.linalg.norm(total - (total @ up) * up) / wsum) if wsum > 0 else 0.0
     left = _unit(np.cross(up, fwd)) if fwd is not None else None
     return up, fwd, left, notes, agreement
 
@@ -187,7 +206,7 @@ def decide_sides(model: BodyModel, skel: dict, points: dict, stature: float,
         return res
     rename: dict[str, str] = {}
     seps = []
-    confident = agreement >= 0.5
+    confident = agreement >= 0.6
     root = skel.get(model.root.name)
     for lname, rname in pairs:
         have_l, have_r = lname in skel, rname in skel

@@ -176,8 +176,8 @@ def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, s
     Each truth part is one segment; voxels within ``gap_voxels`` of another
     part are left unassigned (segmentation leaves junction voxels that way).
     Site values are geodesic distances (through the part's voxels) from the
-    part's interface with the trunk (the trunk: from its interface with the
-    legs), the curve the centroids of 16 bins of site value. Ends closer than
+    part's node nearest its proximal truth joint (trunk: pelvis, head: neck,
+    limbs: shoulder / hip), the curve the centroids of 16 bins of site value. Ends closer than
     ``link_m`` are joined with probability ``exp(-(d / sigma_m)**2 / 2)``.
     ``split``: {part id: fraction}: cut that part's segment in two.
 
@@ -209,13 +209,10 @@ def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, s
         if len(nodes) < 5:
             continue
         sub = g[nodes][:, nodes]
-        # source: the part's nodes next to the trunk (for the trunk: next to the legs)
-        near_lab = (5, 6) if p == 1 else (1,)
-        mask = np.isin(lab, near_lab)
-        near = ndimage.binary_dilation(mask, st, iterations=gap_voxels + 1)[tuple(idx[nodes].T)]
-        src = np.flatnonzero(near)
-        if len(src) == 0:
-            src = np.array([0])
+        # source: the part's node nearest its proximal joint (trunk: pelvis, head: neck, ...)
+        prox = {1: "pelvis", 2: "neck", 3: "left_shoulder", 4: "right_shoulder", 5: "left_hip",
+                6: "right_hip"}[p]
+        src = np.array([int(np.argmin(np.linalg.norm(pts[nodes] - body.joints_world[prox], axis=1)))])
         d = dijkstra(sub, directed=False, indices=src, min_only=True)
         ok = np.isfinite(d)
         nodes, d = nodes[ok], d[ok]
