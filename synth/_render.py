@@ -109,7 +109,7 @@ def _virtual_view(cam: Camera):
         return hit
     u, v = np.meshgrid(np.arange(cam.width, dtype=np.float64), np.arange(cam.height, dtype=np.float64))
     xy = cam.undistort_pixels(np.stack([u.ravel(), v.ravel()], axis=1))
-    fx, fy = cam.K[0, 0], cam.K[1, 1]
+    fx, fy = cam.K[0, 0] * DEFAULTS.distortion_supersample, cam.K[1, 1] * DEFAULTS.distortion_supersample
     pu, pv = fx * xy[:, 0], fy * xy[:, 1]
     span_u = pu.max() - pu.min() + 4.0
     span_v = pv.max() - pv.min() + 4.0

@@ -13,7 +13,7 @@ from ._noise import Noise, apply_noise, choose_cameras
 from ._params import DEFAULTS
 from ._pose import POSES, Pose, interpolate_poses, mirror_pose, random_pose
 from ._render import render, render_shaded
-from ._rig import ring_rig
+from ._rig import perturb_rig, ring_rig
 from ._subject import Subject, default_subject, random_subject
 
 __all__ = ["synthesize", "SEQUENCES", "pose_sequence"]
@@ -81,7 +81,7 @@ def pose_sequence(subject: Subject, keyframes: Sequence[Pose], frames: int) -> l
 def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int = DEFAULTS.frames,
                noise: Noise | str | None = None, seed: int = DEFAULTS.seed, progress: bool = False,
                position_m=(0.0, 0.0, 0.0), heading_deg: float = 0.0, images: bool = False,
-               label_arrays: bool = True) -> Capture:
+               label_arrays: bool = True, perturb: float = 0.0) -> Capture:
     """Render a synthetic capture with ground truth, in memory.
 
     Parameters
@@ -109,6 +109,10 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
     label_arrays : bool
         Store each camera's clean part-label image in the truth arrays
         (``truth["arrays"]["labels_<camera>"]``, (h, w) uint8).
+    perturb : float
+        If > 0, render with ``rig`` but give the capture a calibration
+        perturbed by :func:`synth.perturb_rig` (scale ``perturb``, seeded by
+        ``seed``); the true rig is kept in ``metadata["synth"]["true_rig"]``.
 
     Returns
     -------
@@ -153,11 +157,19 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
     out_rig = rig.subset([n for n in rig.names if n not in dropped]) \
         if dropped and noise.drop_mode == "remove" else rig
 
+    try:
+        perturb = float(perturb)
+    except (TypeError, ValueError) as exc:
+        raise EigenbodyError(f"synthesize: perturb must be a number, got {perturb!r}") from exc
+    if not perturb >= 0:
+        raise EigenbodyError(f"synthesize: perturb must be >= 0, got {perturb}")
+    cap_rig = perturb_rig(out_rig, perturb, seed) if perturb > 0 else out_rig
+
     it = range(frames)
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(it, desc="synth", unit="frame")
+        it = tqdm(it, desc="render", unit="frame")
     out_frames = []
     bodies = {}
     for i in it:
@@ -199,6 +211,9 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
             "rig_cameras": rig.names,
             "label_arrays": bool(label_arrays),
             "images": bool(images),
+            "perturb": perturb,
         },
     }
-    return Capture.from_frames(out_rig, out_frames, metadata)
+    if perturb > 0:
+        metadata["synth"]["true_rig"] = out_rig.to_dict()
+    return Capture.from_frames(cap_rig, out_frames, metadata)
