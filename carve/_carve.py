@@ -126,10 +126,50 @@ def carve_dense(
 
 
 def _upsample2(a: np.ndarray) -> np.ndarray:
+    """(nx, ny, nz) bool -> (2nx, 2ny, 2nz) bool, each voxel copied into its 8 children."""
     nx, ny, nz = a.shape
-    out = np.empty((nx, 2, ny, 2, nz, 2), dtype=a.dtype)
-    out[...] = a[:, None, :, None, :, None]
-    return out.reshape(2 * nx, 2 * ny, 2 * nz)
+    # Doubling along the last axis: 0/1 bytes times 0x0101 give two equal bytes.
+    b = (a.view(np.uint8).astype(np.uint16) * np.uint16(0x0101)).view(np.uint8)
+    b = b.reshape(nx, ny, 2 * nz)
+    b = np.repeat(b, 2, axis=1)  # whole rows: contiguous copies
+    b = np.repeat(b, 2, axis=0)
+    return b.view(bool)
+
+
+def _paint(out: np.ndarray, cells: np.ndarray, csize: int) -> None:
+    """Set every voxel of the cubic cells ``cells`` (cell indices, edge ``csize``) in ``out``."""
+    ny, nz = out.shape[1], out.shape[2]
+    base = ((cells[:, 0] * csize) * ny + cells[:, 1] * csize) * nz + cells[:, 2] * csize
+    o = np.arange(csize)
+    offs = ((o[:, None, None] * ny + o[None, :, None]) * nz + o[None, None, :]).reshape(-1)
+    out.reshape(-1)[(base[:, None] + offs[None]).reshape(-1)] = True
+
+
+def _assemble(full_by_level: dict[int, np.ndarray], top: int, padded: tuple[int, int, int]) -> np.ndarray:
+    """The occupancy at voxel resolution from the cells found full at each level.
+
+    Coarse levels are upsampled level by level; once the filled cells are few
+    compared with the grid, the rest is painted voxel by voxel instead (the
+    last doublings of a mostly empty grid cost more than painting it).
+    """
+    total = int(np.prod(padded))
+    grid = np.zeros(tuple(p >> top for p in padded), dtype=bool)
+    for level in range(top, -1, -1):
+        f = full_by_level.get(level)
+        if f is not None and f.size:
+            grid[f[:, 0], f[:, 1], f[:, 2]] = True
+        if level == 0:
+            return grid
+        if level <= 3 and np.count_nonzero(grid) * (8**level) * 8 < total:
+            out = np.zeros(padded, dtype=bool)
+            _paint(out, np.argwhere(grid), 1 << level)
+            for lower in range(level - 1, -1, -1):
+                f = full_by_level.get(lower)
+                if f is not None and f.size:
+                    _paint(out, f, 1 << lower)
+            return out
+        grid = _upsample2(grid)
+    return grid
 
 
 _CHILD_OFFSETS = np.array(
@@ -182,26 +222,20 @@ def carve_octree(
     integrals = [cv2.integral(masks[c.name].view(np.uint8)) for c in cams]
     models = [camera_model(c) for c in cams]
 
-    def counts(status: np.ndarray):
-        rej = np.count_nonzero(status == BG, axis=1)
-        if carve_outside:
-            rej = rej + np.count_nonzero(status == UNSEEN, axis=1)
-        unk = np.count_nonzero(status == UNKNOWN, axis=1)
-        views = np.count_nonzero((status == FG) | (status == BG), axis=1)
-        return rej, unk, views
+    def new_rejects(new: np.ndarray) -> np.ndarray:
+        return (new == BG) | (new == UNSEEN) if carve_outside else new == BG
 
     cells = np.argwhere(np.ones(tuple(top_shape), dtype=bool)).astype(np.int64)
     status = np.zeros((cells.shape[0], n_cams), dtype=np.int8)
+    # per cell: cameras that reject every centre / are undecided / see every centre
+    rej = np.zeros(cells.shape[0], dtype=np.int16)
+    unk = np.full(cells.shape[0], n_cams, dtype=np.int16)
+    views = np.zeros(cells.shape[0], dtype=np.int16)
     full_by_level: dict[int, np.ndarray] = {}
     tests = {}
     for level in range(top, -1, -1):
         csize = 1 << level
-        if cells.shape[0] == 0:
-            break
-        alive = np.ones(cells.shape[0], dtype=bool)
-        rej = np.count_nonzero(status == BG, axis=1)
-        if carve_outside:
-            rej += np.count_nonzero(status == UNSEEN, axis=1)
+        alive = rej <= k
         n_tests = 0
         if level > 0:
             centres = [
@@ -223,34 +257,34 @@ def carve_octree(
                 X, Y, Z = (((R[r, 0] * x + R[r, 1] * y) + R[r, 2] * z) + t[r] for r in range(3))
                 new = cell_status(cam, models[ci], integrals[ci], X, Y, Z, radius)
             else:
-                seen, on = voxel_votes(cam, masks[cam.name], x, y, z)
+                seen, on = voxel_votes(cam, masks[cam.name], x, y, z, models[ci].distorted)
                 new = np.where(on, FG, np.where(seen, BG, UNSEEN)).astype(np.int8)
             status[sel, ci] = new
-            rej[sel] += (new == BG) | ((new == UNSEEN) if carve_outside else False)
-            alive[sel] &= rej[sel] <= k
+            r_sel = rej[sel] + new_rejects(new)
+            rej[sel] = r_sel
+            unk[sel] -= new != UNKNOWN
+            views[sel] += (new == FG) | (new == BG)
+            alive[sel] = r_sel <= k
         tests[level] = n_tests
-        rej, unk, views = counts(status)
         empty = (rej > k) | (views + unk < params.min_views)
         full = ~empty & (rej + unk <= k) & (views >= params.min_views)
         full_by_level[level] = cells[full]
-        split = ~empty & ~full
-        if level == 0 or not split.any():
+        split = np.flatnonzero(~empty & ~full)
+        if level == 0 or split.size == 0:
             break
-        # children: 8 per split cell, inheriting its decided verdicts
-        parents = cells[split]
-        cells = (2 * parents[:, None, :] + _CHILD_OFFSETS[None]).reshape(-1, 3)
+        # children: 8 per split cell, inheriting its decided verdicts and counts
+        cells = (2 * cells[split][:, None, :] + _CHILD_OFFSETS[None]).reshape(-1, 3)
         status = np.repeat(status[split], 8, axis=0)
-        inside = np.all(cells * (csize // 2) < shape_arr, axis=1)
-        cells, status = cells[inside], status[inside]
+        rej, unk, views = (np.repeat(a[split], 8) for a in (rej, unk, views))
+        if np.any(padded > shape_arr):
+            inside = np.all(cells * (csize // 2) < shape_arr, axis=1)
+            cells, status = cells[inside], status[inside]
+            rej, unk, views = rej[inside], unk[inside], views[inside]
 
-    grid = np.zeros(tuple(top_shape), dtype=bool)
-    for level in range(top, -1, -1):
-        f = full_by_level.get(level)
-        if f is not None and f.size:
-            grid[f[:, 0], f[:, 1], f[:, 2]] = True
-        if level > 0:
-            grid = _upsample2(grid)
+    grid = _assemble(full_by_level, top, tuple(int(p) for p in padded))
     if stats is not None:
         stats["tests_per_level"] = tests
         stats["top_level"] = top
+    if padded.tolist() == list(shape):
+        return grid
     return np.ascontiguousarray(grid[: shape[0], : shape[1], : shape[2]])

@@ -108,13 +108,15 @@ def _camera_coords(cam: Camera, x: np.ndarray, y: np.ndarray, z: np.ndarray):
     return tuple(((R[r, 0] * x + R[r, 1] * y) + R[r, 2] * z) + t[r] for r in range(3))
 
 
-def _pixels(cam: Camera, X: np.ndarray, Y: np.ndarray, Z: np.ndarray):
+def _pixels(cam: Camera, X: np.ndarray, Y: np.ndarray, Z: np.ndarray, distorted: bool | None = None):
     """Pixel coordinates ``(u, v)`` of camera-frame points, as Camera.project does."""
+    if distorted is None:
+        distorted = cam.has_distortion
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         safe_z = np.where(np.abs(Z) > 1e-12, Z, 1e-12)
         xn = X / safe_z
         yn = Y / safe_z
-        if cam.has_distortion:
+        if distorted:
             shape = xn.shape
             xyd = cam.distort_normalized(np.stack([xn.reshape(-1), yn.reshape(-1)], axis=1))
             xn, yn = xyd[:, 0].reshape(shape), xyd[:, 1].reshape(shape)
@@ -125,7 +127,12 @@ def _pixels(cam: Camera, X: np.ndarray, Y: np.ndarray, Z: np.ndarray):
 
 
 def voxel_votes(
-    cam: Camera, mask: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray
+    cam: Camera,
+    mask: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    z: np.ndarray,
+    distorted: bool | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The exact per-voxel test of one camera.
 
@@ -147,7 +154,7 @@ def voxel_votes(
         with ties rounded up, is on the silhouette.
     """
     X, Y, Z = _camera_coords(cam, x, y, z)
-    u, v = _pixels(cam, X, Y, Z)
+    u, v = _pixels(cam, X, Y, Z, distorted)
     with np.errstate(invalid="ignore"):
         seen = (Z > 0) & (u >= -0.5) & (u < cam.width - 0.5) & (v >= -0.5) & (v < cam.height - 0.5)
     iu = np.floor(np.where(seen, u, 0.0) + 0.5).astype(np.intp)
@@ -169,10 +176,13 @@ class CameraModel:
     rho_max : float
         Radius in normalised coordinates within which ``lipschitz_px`` holds;
         ``inf`` for a camera without distortion (then the bound is exact).
+    distorted : bool
+        The camera has non-zero distortion coefficients.
     """
 
     lipschitz_px: float
     rho_max: float
+    distorted: bool
 
 
 _MODEL_CACHE: dict[tuple, CameraModel] = {}
@@ -194,7 +204,7 @@ def camera_model(cam: Camera) -> CameraModel:
         return hit
     K2 = cam.K[:2, :2]
     if not cam.has_distortion:
-        model = CameraModel(float(np.linalg.norm(K2, 2)), float("inf"))
+        model = CameraModel(float(np.linalg.norm(K2, 2)), float("inf"), False)
     else:
         w, h = cam.width, cam.height
         s = np.linspace(0.0, 1.0, 33)
@@ -217,7 +227,7 @@ def camera_model(cam: Camera) -> CameraModel:
         jy = (cam.distort_normalized(pts + [0, eps]) - cam.distort_normalized(pts - [0, eps])) / (2 * eps)
         J = np.stack([jx, jy], axis=2)  # (n, 2 out, 2 in)
         norms = np.linalg.norm(K2[None] @ J, ord=2, axis=(1, 2))
-        model = CameraModel(_LIPSCHITZ_SAFETY * float(norms.max()), rho)
+        model = CameraModel(_LIPSCHITZ_SAFETY * float(norms.max()), rho, True)
     _MODEL_CACHE[key] = model
     return model
 
@@ -270,7 +280,7 @@ def cell_status(
     Xf, Yf, Zf = X[idx], Y[idx], Z[idx]
     norm_c = np.sqrt(Xf * Xf + Yf * Yf + Zf * Zf)
     rn = radius_m * norm_c / (Zf * (Zf - radius_m))
-    u, v = _pixels(cam, Xf, Yf, Zf)
+    u, v = _pixels(cam, Xf, Yf, Zf, model.distorted)
     ok = np.isfinite(u) & np.isfinite(v)
     if np.isfinite(model.rho_max):
         xn, yn = Xf / Zf, Yf / Zf
