@@ -76,13 +76,13 @@ def sphere_silhouette_conservative(cam, centre, radius):
     return (ang <= limit).reshape(cam.height, cam.width)
 
 
-MANNEQUIN = (
+MANNEQUIN = (  # (centre, semi-axes) in metres: one connected body
     ((0.0, 0.0, 0.10), (0.17, 0.11, 0.32)),  # trunk
-    ((0.0, 0.0, 0.62), (0.10, 0.10, 0.12)),  # head
-    ((0.42, 0.0, 0.25), (0.26, 0.05, 0.05)),  # right arm, horizontal
-    ((-0.32, 0.0, 0.05), (0.05, 0.05, 0.26)),  # left arm, down
-    ((-0.10, 0.0, -0.55), (0.07, 0.07, 0.38)),  # legs
-    ((0.10, 0.0, -0.55), (0.07, 0.07, 0.38)),
+    ((0.0, 0.0, 0.52), (0.10, 0.10, 0.12)),  # head
+    ((0.38, 0.0, 0.25), (0.26, 0.05, 0.05)),  # right arm, horizontal
+    ((-0.20, 0.0, 0.02), (0.05, 0.05, 0.26)),  # left arm, down
+    ((-0.09, 0.0, -0.45), (0.07, 0.07, 0.42)),  # legs
+    ((0.09, 0.0, -0.45), (0.07, 0.07, 0.42)),
 )
 
 

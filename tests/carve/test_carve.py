@@ -84,9 +84,9 @@ def test_octree_equals_dense_with_distortion(mannequin_scene, params):
     rig, sils = mannequin_scene
     # bounds wider than any camera sees, and grid offset by a fraction of a voxel
     lo, hi = np.array([-1.5, -1.4, -1.6]), np.array([1.3, 1.5, 1.7])
-    origin, shape = grid_for_bounds((lo + 0.0037, hi), 0.025)
-    dense = carve_dense(rig, sils, origin, 0.025, shape, params)
-    octree = carve_octree(rig, sils, origin, 0.025, shape, params)
+    origin, shape = grid_for_bounds((lo + 0.0037, hi), 0.028)
+    dense = carve_dense(rig, sils, origin, 0.028, shape, params)
+    octree = carve_octree(rig, sils, origin, 0.028, shape, params)
     assert dense.sum() > 1000
     np.testing.assert_array_equal(octree, dense)
 
