@@ -12,6 +12,8 @@ from capture import EigenbodyError
 __all__ = ["Noise", "apply_noise", "choose_cameras"]
 
 _DROP_MODES = ("empty", "remove")
+_ALIAS = {"erode": "erode_px", "dilate": "dilate_px", "hole_radius": "hole_radius_px",
+          "corrupt_shift": "corrupt_shift_px"}
 
 
 @dataclass(frozen=True)
@@ -79,11 +81,13 @@ class Noise:
 
     @classmethod
     def from_dict(cls, d: Mapping, where: str = "noise") -> Noise:
+        """From a dict of field names (or the short keys of :meth:`parse`)."""
+        d = {_ALIAS.get(k, k): v for k, v in dict(d).items()}
         names = {f.name for f in fields(cls)}
         bad = sorted(set(d) - names)
         if bad:
             raise EigenbodyError(f"{where}: unknown noise field(s) {', '.join(bad)}; known: {', '.join(sorted(names))}")
-        return cls(**dict(d))
+        return cls(**d)
 
     @classmethod
     def parse(cls, text: str, where: str = "--noise") -> Noise:
@@ -92,15 +96,13 @@ class Noise:
         Short keys ``erode dilate holes hole_radius speckle corrupt corrupt_shift
         drop drop_mode`` are accepted beside the field names.
         """
-        alias = {"erode": "erode_px", "dilate": "dilate_px", "hole_radius": "hole_radius_px",
-                 "corrupt_shift": "corrupt_shift_px"}
         types = {f.name: f.type for f in fields(cls)}
         kw = {}
         for item in filter(None, (s.strip() for s in str(text).split(","))):
             if "=" not in item:
                 raise EigenbodyError(f"{where}: expected KEY=VALUE items separated by commas, got {item!r}")
             k, v = (s.strip() for s in item.split("=", 1))
-            k = alias.get(k, k)
+            k = _ALIAS.get(k, k)
             if k not in types:
                 raise EigenbodyError(
                     f"{where}: unknown noise {k!r}; known: erode, dilate, holes, hole_radius, speckle, "

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -96,8 +96,9 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
         Defaults to ``ring_rig()`` (see :data:`synth.DEFAULTS`).
     frames : int
         Number of frames.
-    noise : Noise or str, optional
-        Silhouette noise (a :class:`Noise`, or its ``"key=value,..."`` form).
+    noise : Noise, dict or str, optional
+        Silhouette noise: a :class:`Noise`, a dict of its fields, or the
+        ``"key=value,..."`` form of :meth:`Noise.parse`.
     seed : int
         Seeds random poses, the choice of dropped/corrupted cameras and the noise.
     progress : bool
@@ -136,6 +137,8 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
         noise = Noise()
     elif isinstance(noise, str):
         noise = Noise.parse(noise, "synthesize: noise")
+    elif isinstance(noise, Mapping):
+        noise = Noise.from_dict(noise, "synthesize: noise")
     elif not isinstance(noise, Noise):
         raise EigenbodyError(f"synthesize: noise must be a synth.Noise or a string, got {type(noise).__name__}")
     rng = np.random.default_rng(seed)

@@ -160,7 +160,7 @@ def test_noise_models_do_what_they_say():
     area = {n: f0.silhouettes[n].sum() for n in rig.names}
 
     er = synth.synthesize("a_pose", rig=rig, seed=2, noise=synth.Noise(erode_px=1)).frame(0)
-    di = synth.synthesize("a_pose", rig=rig, seed=2, noise=synth.Noise(dilate_px=1)).frame(0)
+    di = synth.synthesize("a_pose", rig=rig, seed=2, noise={"dilate_px": 1}).frame(0)
     for n in rig.names:
         assert er.silhouettes[n].sum() < area[n] < di.silhouettes[n].sum()
         assert not (er.silhouettes[n] & ~f0.silhouettes[n]).any()
