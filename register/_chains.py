@@ -62,9 +62,8 @@ def connection_table(seg: Segmentation, geometric_probability: float = 0.0,
     """Connection probabilities between chain ends.
 
     Returns ``({frozenset({ChainEnd, ChainEnd}): probability}, n_geometric)``:
-    the end graph's connections (the max if repeated), plus, for pairs of ends
-    of different segments that the end graph does not join, a weak 3-D
-    proximity link ``geometric_probability * exp(-d**2 / (2 s**2))`` with
+    the end graph's connections (the max if repeated), raised where needed
+    to a weak 3-D proximity link ``geometric_probability * exp(-d**2 / (2 s**2))`` with
     ``s = geometric_scale * (thickness_a + thickness_b)`` when it reaches
     ``min_probability``.
     """
@@ -85,12 +84,10 @@ def connection_table(seg: Segmentation, geometric_probability: float = 0.0,
                 if a.segment_id == b.segment_id:
                     continue
                 k = frozenset((a, b))
-                if k in out:
-                    continue
                 sig = geometric_scale * max(ta + tb, 1e-9)
                 d = float(np.linalg.norm(pa - pb))
                 p = geometric_probability * float(np.exp(-0.5 * (d / sig) ** 2))
-                if p >= min_probability and p > 0:
+                if p >= min_probability and p > out.get(k, 0.0):
                     out[k] = p
                     n_geo += 1
     return out, n_geo

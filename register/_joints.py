@@ -36,13 +36,19 @@ def _cumlen(curve: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(d)])
 
 
-def point_at_fraction(curve: np.ndarray, fraction: float) -> np.ndarray:
-    """(3,) point at arc-length ``fraction`` of ``curve`` (s, 3)."""
+def points_at_fractions(curve: np.ndarray, fractions) -> np.ndarray:
+    """(m, 3) points at arc-length ``fractions`` (m,) of ``curve`` (s, 3)."""
+    f = np.clip(np.atleast_1d(np.asarray(fractions, np.float64)), 0.0, 1.0)
     s = _cumlen(curve)
     if s[-1] <= 0:
-        return curve[0].copy()
-    target = float(np.clip(fraction, 0.0, 1.0)) * s[-1]
-    return np.array([np.interp(target, s, curve[:, k]) for k in range(3)])
+        return np.repeat(curve[:1], len(f), axis=0)
+    t = f * s[-1]
+    return np.stack([np.interp(t, s, curve[:, k]) for k in range(3)], axis=1)
+
+
+def point_at_fraction(curve: np.ndarray, fraction: float) -> np.ndarray:
+    """(3,) point at arc-length ``fraction`` of ``curve`` (s, 3)."""
+    return points_at_fractions(curve, [fraction])[0]
 
 
 def end_tangent(curve: np.ndarray, which: str, span_fraction: float = 0.15) -> np.ndarray:
@@ -136,9 +142,15 @@ def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: fl
     """
     out: dict[str, np.ndarray] = {}
     specs = sorted(model.joints, key=lambda j: j.kind == "bend")
+    root = skel.get(model.root.name)
     for spec in specs:
         curve = skel.get(spec.part)
         if curve is None or len(curve) < 2:
             continue
-        out[spec.name] = joint_position(spec, curve, stature_m, params, out)[0]
+        p = joint_position(spec, curve, stature_m, params, out)[0]
+        if spec.toward_junction and root is not None and spec.part != model.root.name:
+            j = model.part(spec.part).proximal_junction
+            target = root[0] if j == model.root.proximal_junction else root[-1]
+            p = p + spec.toward_junction * (target - p)
+        out[spec.name] = p
     return {j.name: out[j.name] for j in model.joints if j.name in out}

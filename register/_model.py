@@ -107,6 +107,10 @@ class JointSpec:
       that joint (``window`` and ``fraction`` then refer to it). When the
       limb is straight (the bend is smaller than the registration parameter
       ``straight_limb_ratio * stature``) the point at ``fraction`` is used.
+
+    Finally the joint moves ``toward_junction`` of the way to the root's end
+    at the part's proximal junction (hips towards the pelvis: the leg chain
+    starts at the outside of the thigh's top, the hip joint sits further in).
     """
 
     name: str
@@ -117,6 +121,7 @@ class JointSpec:
     window: tuple[float, float] = (0.15, 0.85)
     chord_end: float = 1.0
     chord_joint: str | None = None
+    toward_junction: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -327,6 +332,7 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 window=tuple(float(x) for x in j.get("window", (0.15, 0.85))),
                 chord_end=float(j.get("chord_end", 1.0)),
                 chord_joint=None if j.get("chord_joint") is None else str(j["chord_joint"]),
+                toward_junction=float(j.get("toward_junction", 0.0)),
             )
             for j in d.get("joints", ())
         )

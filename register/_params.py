@@ -100,6 +100,12 @@ class RegisterParams:
     """A left-out segment shorter than this (times stature) is filled like junction
     voxels; a longer one keeps label 0 (it is reported, not guessed)."""
 
+    prune_part_slack: float = 2.0
+    """The bound also counts each assigned part's prior term, evaluated at the
+    stature of the best candidate so far, loosened by this many natural-log
+    units (the final stature is refitted per candidate, so this bound is a
+    heuristic; a larger slack prunes less)."""
+
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)

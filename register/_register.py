@@ -49,7 +49,7 @@ __all__ = ["register"]
 
 #: Runners-up whose left/right names are also decided geometrically (the rest keep the
 #: enumeration's canonical naming; the report says which).
-_RENAME_TOP = 10
+_RENAME_TOP = 5
 
 
 def _check_input(segmentation) -> None:
@@ -111,6 +111,15 @@ class _Scorer:
                                math.log(p.thickness.median_ratio), p.thickness.sigma)
                       for p in model.parts}
         self.log_missing = math.log(max(params.missing_part_probability, 1e-300))
+
+    def stature_of(self, assigned: dict[str, tuple[int, int]]) -> float:
+        """Stature fitted to the assigned chain lengths (weighted mean of log ratios)."""
+        num = den = 0.0
+        for name, (ck, _o) in assigned.items():
+            lm, ls, _tm, _ts = self.prior[name]
+            num += (self.log_len[ck] - lm) / (ls * ls)
+            den += 1.0 / (ls * ls)
+        return math.exp(num / den)
 
     def score(self, assigned: dict[str, tuple[int, int]], attach: dict[str, float],
               detail: bool = False):
@@ -209,6 +218,16 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
             chains_at.setdefault(scorer.chain_ends[c.key][o], []).append((c.key, o))
     log_missing = scorer.log_missing
     margin = params.prune_log10_ratio * math.log(10)
+    slack = params.prune_part_slack
+    state["log_s"] = None  # log stature of the best candidate so far
+
+    def part_term(name: str, ck: int) -> float:
+        if state["log_s"] is None:
+            return 0.0
+        lm, ls, tm, ts = scorer.prior[name]
+        zl = (scorer.log_len[ck] - state["log_s"] - lm) / ls
+        zt = (scorer.log_thick[ck] - state["log_s"] - tm) / ts
+        return min(0.0, -0.5 * (zl * zl + zt * zt) + slack)
 
     def rec(i: int, assigned: dict, attach: dict, used: set, at_junction: dict, bound: float):
         state["nodes"] += 1
@@ -222,7 +241,9 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
             if assigned:
                 lp = scorer.score(assigned, attach)
                 raw.append((lp, dict(assigned), dict(attach)))
-                state["best"] = max(state["best"], lp)
+                if lp > state["best"]:
+                    state["best"] = lp
+                    state["log_s"] = math.log(scorer.stature_of(assigned))
             return
         name = order[i]
         spec = scorer.parts[name]
@@ -254,7 +275,7 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
                 if j is not None:
                     at_junction.setdefault(j, []).append(e)
                     added.append(j)
-            step = math.log(max(pa, 1e-300)) + scorer.log_join[ck]
+            step = math.log(max(pa, 1e-300)) + scorer.log_join[ck] + part_term(name, ck)
             rec(i + 1, assigned, attach, used | scorer.chain_segs[ck], at_junction, bound + step)
             for j in added:
                 at_junction[j].pop()

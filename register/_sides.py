@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._joints import bend_point, joint_position, point_at_fraction, sub_curve
+from ._joints import bend_point, joint_position, point_at_fraction, points_at_fractions, sub_curve
 from ._model import AxisCue, BodyModel
 from ._params import RegisterParams
 
@@ -173,7 +173,7 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
 
 def _side_point(curve: np.ndarray) -> np.ndarray:
     """Mean of the proximal quarter of a limb (robust to crossed forearms or shins)."""
-    return np.mean([point_at_fraction(curve, f) for f in np.linspace(0.0, 0.25, 6)], axis=0)
+    return points_at_fractions(curve, np.linspace(0.0, 0.25, 6)).mean(axis=0)
 
 
 def decide_sides(model: BodyModel, skel: dict, points: dict, stature: float,

@@ -270,3 +270,31 @@ def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, s
 @pytest.fixture
 def oracle_seg():
     return truth_segmentation
+
+
+def quadruped_chains(scale=1.0):
+    """Polylines (proximal -> distal) of a capsule quadruped: body along +y (forward), z up.
+
+    Chain order: body, head, front_left, front_right, hind_left, hind_right, tail
+    (left = -x when facing +y).
+    """
+    k = scale
+    hips = np.array([0.0, -0.40, 0.62])
+    shoulders = np.array([0.0, 0.40, 0.64])
+    body = (np.array([hips, shoulders]) * k, 0.17 * k)
+    head = (np.array([[0, 0.55, 0.80], [0, 0.70, 0.92], [0, 0.86, 0.90]]) * k, 0.08 * k)
+    out = [body, head]
+    for y, z in ((0.42, 0.55), (-0.42, 0.53)):
+        for sgn in (-1, 1):
+            top = np.array([0.13 * sgn, y, z])
+            knee = np.array([0.14 * sgn, y + 0.03, 0.28])
+            foot = np.array([0.14 * sgn, y + 0.06, 0.04])
+            out.append((np.array([top, knee, foot]) * k, 0.055 * k))
+    tail = (np.array([[0, -0.62, 0.66], [0, -0.82, 0.56], [0, -0.98, 0.40]]) * k, 0.03 * k)
+    out.append(tail)
+    return out
+
+
+@pytest.fixture
+def quadruped():
+    return quadruped_chains
