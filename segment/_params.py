@@ -1,0 +1,155 @@
+"""The segment stage's parameters: the only place their defaults are written."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from capture import EigenbodyError
+
+__all__ = ["SegmentParams"]
+
+
+@dataclass(frozen=True)
+class SegmentParams:
+    """Every parameter of the segment stage (graph, eigenmap, spline growing, end graph).
+
+    Eigenspace quantities (``*_eig``) are measured in the *scaled* eigenspace
+    ``Z = sqrt(n) * Y``, in which each coordinate has unit mean square over the
+    nodes; that makes the thresholds independent of the number of nodes.
+    """
+
+    # --- neighbourhood graph -------------------------------------------------------
+    connectivity: int = 26
+    """Grid neighbourhood: 6, 18 or 26 in 3-D (faces, +edges, +corners); 4 or 8 in 2-D."""
+    weights: str = "unit"
+    """Edge weights: ``"unit"`` (W_ij = 1, the paper) or ``"distance"`` (W_ij = 1 / |i - j|)."""
+    min_component_nodes: int = 20
+    """Components smaller than this are dropped silently (counted in ``dropped_components``)."""
+
+    # --- Laplacian eigenmap --------------------------------------------------------
+    n_dims: int = 6
+    """d: number of eigenvectors kept (the paper sets it near the number of chains: 6)."""
+    solver: str = "auto"
+    """``"auto"`` (by graph size), ``"arpack"`` (eigsh shift-invert), ``"lobpcg"`` (AMG) or ``"dense"``."""
+    dense_max_nodes: int = 600
+    """Graphs with at most this many nodes are solved densely (numpy eigh)."""
+    arpack_max_nodes: int = 8000
+    """Graphs up to this many nodes use ARPACK shift-invert; larger ones LOBPCG + AMG."""
+    residual_tol: float = 1e-3
+    """Accept an eigenpair when ||L y - lambda y|| <= residual_tol * lambda_max_bound.
+
+    ``lambda_max_bound`` is 2 max(D_ii) (Gershgorin), so the tolerance is
+    relative to the spectrum's width. Segmentations are unchanged at 1e-5
+    (tests/segment/test_eigenmap.py).
+    """
+    lobpcg_maxiter: int = 300
+    """LOBPCG iteration limit before falling back to ARPACK."""
+    amg_shift: float = 1e-4
+    """Diagonal shift (relative to max D_ii) making L positive definite for the AMG preconditioner."""
+    coarse_start: bool = True
+    """Start LOBPCG from the eigenvectors of a 2x coarser grid prolongated to the nodes."""
+    coarse_min_nodes: int = 20000
+    """Use the coarse-grid start only for graphs of at least this many nodes."""
+    extra_vectors: int = 2
+    """Additional eigenvectors LOBPCG carries in its block (better convergence; dropped after)."""
+    seed: int = 0
+    """Seed of random starting vectors (results are deterministic)."""
+
+    # --- spline growing (paper Section 2.2) --------------------------------------
+    n0: int = 40
+    """N0: nodes in the starting cluster, also the minimum size of a segment."""
+    n0_fraction: float = 0.004
+    """N0 is at least this fraction of the nodes (so it scales with voxel size)."""
+    step_fraction: float = 0.5
+    """Nodes added per propagation step, as a fraction of N0."""
+    window_factor: float = 2.0
+    """The growing end's local cluster (principal direction, end error) holds window_factor * N0 nodes."""
+    theta_max_deg: float = 15.0
+    """theta_M: largest turn between successive principal directions (degrees)."""
+    theta_error_factor: float = 10.0
+    """The 10 in theta_m = theta_M e_k / (e_k + 10 e_{k+1})."""
+    turn_angle_deg: float = 10.0
+    """Recompute the principal direction when the spline's end tangent leaves it by this angle."""
+    start_norm_fraction: float = 0.3
+    """Starts are nodes of largest eigenspace norm; stop when the best left is below this fraction of the largest."""
+    max_attempts: int = 40
+    """Give up a round after this many start clusters (kept or rejected)."""
+    type2_min_fraction: float = 0.25
+    """Type 2 when at least this fraction of the start cluster lies on each side of the start node."""
+    type2_min_angle_deg: float = 60.0
+    """... and the two half-clusters' directions differ by at least this angle (a V, not a line)."""
+    end_error_threshold: float = 0.02
+    """Stop growing when the new nodes' mean spline residual exceeds this (scaled eigenspace units)."""
+    end_trim_fraction: float = 0.3
+    """After stopping, drop trailing steps whose end error exceeded this fraction of the threshold (junction onset)."""
+    end_trim_factor: float = 3.0
+    """... and exceeded this multiple of the chain's median step error."""
+    end_error_relative_threshold: float = 0.01
+    """... and the end error divided by the t-extent of the end window exceeds this (0: the paper's test alone)."""
+    end_error_mode: str = "refit"
+    """``"refit"``: residual of the new nodes from the spline refitted with them; ``"predict"``: from the spline before."""
+    smoothing_lam: float | None = 1e-4
+    """Smoothing-spline penalty lambda, for site values normalised to [0, 1] over the fitted window.
+
+    None lets make_smoothing_spline choose it by GCV (about 30x slower).
+    """
+    grow_on_graph: bool = True
+    """Only nodes adjacent in the grid graph to the growing chain are candidates (departure; see docs)."""
+    spline_knots: int = 24
+    """The d-D spline is fitted to at most this many bins of nodes (means over t), for speed."""
+    linearity_min: float = 0.9
+    """A start cluster has strong 1-D structure when s1^2/(s1^2+s2^2+...) >= this (PCA variances)."""
+    max_chain_spread: float = 0.005
+    """A grown chain is kept only when the RMS distance of its nodes from its d-D spline is below this
+    fraction of the spline's eigenspace length (a strong 1-D structure; departure, see docs)."""
+    unassigned_fraction: float = 0.03
+    """Stop when fewer than this fraction of the nodes is unassigned."""
+    max_segments: int = 16
+    """Hard cap on the number of segments grown."""
+    max_rounds: int = 1
+    """Rounds of growing; after each, the unassigned nodes are re-embedded (own eigenmap) and grown again (departure)."""
+    remainder_segments: bool = True
+    """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
+    leftover_max_hops: int = 3
+    """Unassigned nodes within this many graph hops of a segment join the nearest one; the rest stay -1."""
+    min_segment_fraction: float = 0.02
+    """A grown chain smaller than this fraction of the nodes (or N0) is rejected; its start is not tried again."""
+
+    # --- 3-D skeleton curve -----------------------------------------------------
+    curve_samples: int = 32
+    """Samples of each segment's 3-D skeleton curve."""
+
+    # --- end graph (paper Section 2.3) -----------------------------------------
+    end_distance_m: float = 0.12
+    """Join two chain ends closer than this in 3-D (metres; for pixels, in the points' units)."""
+    end_distance_voxels: float = 4.0
+    """... or closer than this many node spacings, whichever is larger."""
+    end_sigma_fraction: float = 0.5
+    """Probability exp(-(d / (sigma))^2 / 2) with sigma = end_sigma_fraction * threshold."""
+
+    def __post_init__(self) -> None:
+        if self.connectivity not in (4, 8, 6, 18, 26):
+            raise EigenbodyError(
+                f"SegmentParams.connectivity: expected 6, 18 or 26 (3-D) or 4, 8 (2-D), got {self.connectivity}"
+            )
+        if self.weights not in ("unit", "distance"):
+            raise EigenbodyError(f"SegmentParams.weights: expected 'unit' or 'distance', got {self.weights!r}")
+        if self.solver not in ("auto", "arpack", "lobpcg", "dense"):
+            raise EigenbodyError(
+                f"SegmentParams.solver: expected auto, arpack, lobpcg or dense, got {self.solver!r}"
+            )
+        if self.n_dims < 1:
+            raise EigenbodyError(f"SegmentParams.n_dims: expected >= 1, got {self.n_dims}")
+        if self.n0 < 3:
+            raise EigenbodyError(f"SegmentParams.n0: expected >= 3, got {self.n0}")
+        if not 0 < self.theta_max_deg < 90:
+            raise EigenbodyError(f"SegmentParams.theta_max_deg: expected in (0, 90), got {self.theta_max_deg}")
+        if not 0 <= self.unassigned_fraction < 1:
+            raise EigenbodyError(
+                f"SegmentParams.unassigned_fraction: expected in [0, 1), got {self.unassigned_fraction}"
+            )
+        if self.residual_tol <= 0:
+            raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")
+
+    def as_dict(self) -> dict:
+        return asdict(self)

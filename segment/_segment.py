@@ -1,0 +1,392 @@
+"""The segment stage: graph -> eigenmap -> spline growing -> segments and the end graph."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+
+import numpy as np
+import scipy.sparse as sp
+
+from capture import EigenbodyError
+
+from ._eigen import laplacian_eigenmap
+from ._graph import build_graph, connected_components
+from ._params import SegmentParams
+from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
+from ._spline import fit_curve, grow_chains
+
+__all__ = ["segment_grid", "segment_nodes", "build_end_graph"]
+
+
+def segment_grid(grid, params: SegmentParams | None = None, progress=None) -> Segmentation:
+    """Segment the occupied voxels of a :class:`carve.VoxelGrid` into 1-D chains.
+
+    Parameters
+    ----------
+    grid : carve.VoxelGrid
+    params : SegmentParams, optional
+    progress : bool or callable(stage: str, fraction: float), optional
+        True shows a tqdm bar; a callable is called as the stage advances.
+
+    Returns
+    -------
+    Segmentation
+        Node arrays hold the voxels of the largest connected component, in C
+        order of ``grid.occupancy`` (``node_index`` gives their grid index).
+    """
+    if not hasattr(grid, "occupancy") or not hasattr(grid, "voxel_size_m"):
+        raise EigenbodyError(f"segment_grid: grid must be a carve.VoxelGrid, got {type(grid).__name__}")
+    idx = grid.occupied_indices()
+    return segment_nodes(idx, grid.index_to_world(idx), params, progress=progress, spacing=grid.voxel_size_m)
+
+
+def segment_nodes(
+    node_index: np.ndarray,
+    points_world: np.ndarray,
+    params: SegmentParams | None = None,
+    progress=None,
+    spacing: float | None = None,
+    embedding: np.ndarray | None = None,
+) -> Segmentation:
+    """Segment grid nodes (3-D voxels or 2-D pixels) into 1-D chains.
+
+    Parameters
+    ----------
+    node_index : (n, k) int
+        Grid index of each node, k = 2 or 3; rows unique.
+    points_world : (n, k) float
+        Node positions (metres for voxels; any unit for pixels).
+    params : SegmentParams, optional
+    progress : bool or callable(stage: str, fraction: float), optional
+        True shows a tqdm bar; a callable is called as the stage advances.
+    spacing : float, optional
+        Node spacing in the units of ``points_world`` (default: estimated from
+        the points and indices).
+    embedding : (n, d) float, optional
+        A precomputed eigenmap of the same nodes (for example a rotated one, to
+        test invariance); skips the eigen solve. All nodes must form one
+        connected component.
+
+    Returns
+    -------
+    Segmentation
+        ``ok=False`` with the reason in ``message`` when no 1-D structure is found.
+    """
+    p = params or SegmentParams()
+    if not isinstance(p, SegmentParams):
+        raise EigenbodyError(f"params: expected a segment.SegmentParams, got {type(p).__name__}")
+    idx = np.asarray(node_index)
+    pts = np.asarray(points_world, dtype=np.float64)
+    if idx.ndim != 2 or idx.shape[1] not in (2, 3):
+        raise EigenbodyError(f"node_index: expected an (n, 2) or (n, 3) integer array, got shape {idx.shape}")
+    if pts.shape != idx.shape:
+        raise EigenbodyError(f"points_world: expected shape {idx.shape} like node_index, got {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise EigenbodyError("points_world: contains non-finite values")
+    k = idx.shape[1]
+    conn = p.connectivity
+    if k == 2 and conn not in (4, 8):
+        conn = 8 if conn in (18, 26) else 4
+    if k == 3 and conn not in (6, 18, 26):
+        raise EigenbodyError(f"SegmentParams.connectivity: {conn} is a 2-D connectivity; voxels need 6, 18 or 26")
+    if spacing is None:
+        spacing = _estimate_spacing(idx, pts)
+    timings: dict = {}
+    report, close = _reporter(progress)
+    t0 = time.perf_counter()
+    info: dict = {"params": p.as_dict(), "timings_s": timings, "connectivity": conn}
+
+    def fail(msg, **kw):
+        close()
+        d = kw.get("d", p.n_dims)
+        n_ = kw.get("n", 0)
+        return Segmentation(
+            ok=False, message=msg, node_index=kw.get("idx", idx[:0].astype(np.int64)),
+            points_world=kw.get("pts", pts[:0]), embedding=kw.get("Y", np.zeros((n_, d))),
+            eigenvalues=kw.get("lam", np.zeros(d)), segment_id=np.full(n_, -1, np.int64),
+            site_t=np.full(n_, np.nan), segments=(), end_graph=EndGraph((), ()),
+            dropped_components=kw.get("dropped", ()), info=info,
+        )
+
+    if idx.shape[0] == 0:
+        return fail("no nodes to segment (empty input)")
+    W_all = build_graph(idx, conn, p.weights, spacing)
+    ncomp, comp = connected_components(W_all)
+    sizes = np.bincount(comp, minlength=ncomp)
+    dropped = tuple(int(s) for s in sizes[1:])
+    keep = np.flatnonzero(comp == 0)
+    W = W_all[keep][:, keep].tocsr()
+    idx = idx[keep].astype(np.int64)
+    pts = pts[keep]
+    n = keep.size
+    timings["graph"] = time.perf_counter() - t0
+    report("graph", 0.1)
+    comp_msg = f"; {len(dropped)} smaller component(s) dropped ({sum(dropped)} nodes)" if dropped else ""
+    if n < max(2 * p.n0, p.n_dims + 2):
+        return fail(f"largest connected component has {n} nodes, too few for 1-D chains (need >= {2 * p.n0})"
+                    + comp_msg, idx=idx, pts=pts, n=n, dropped=dropped)
+    t1 = time.perf_counter()
+    if embedding is not None:
+        Y = np.asarray(embedding, dtype=np.float64)
+        if Y.ndim != 2 or Y.shape[0] != n or dropped:
+            raise EigenbodyError(
+                f"embedding: expected ({n}, d) for one connected component of {n} nodes, got {Y.shape}"
+                f" with {len(dropped)} other component(s)"
+            )
+        lam = np.full(Y.shape[1], np.nan)
+        einfo = {"solver": "given"}
+    else:
+        try:
+            Y, lam, einfo = laplacian_eigenmap(W, p.n_dims, p)
+        except EigenbodyError as exc:
+            return fail(f"eigenmap failed: {exc}" + comp_msg, idx=idx, pts=pts, n=n, dropped=dropped)
+    timings["eigenmap"] = time.perf_counter() - t1
+    info["eigen"] = einfo
+    report("eigenmap", 0.5)
+    t2 = time.perf_counter()
+    segid = np.full(n, -1, np.int64)
+    site = np.full(n, np.nan)
+    types: list[int] = []
+    chains_info = []
+    reasons = []
+    sub = np.arange(n)  # nodes of this round's graph
+    Z = Y * np.sqrt(n)
+    Wr = W
+    for rnd in range(p.max_rounds):
+        chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n)
+        info.setdefault("attempts", []).append(attempts)
+        reasons.append(f"round {rnd + 1}: {len(chains)} chain(s), {reason}")
+        for c in chains:
+            segid[sub[c.nodes]] = len(types)
+            site[sub[c.nodes]] = c.site_t
+            types.append(c.seg_type)
+            chains_info.append({
+                "round": rnd + 1, "type": c.seg_type, "nodes": int(c.nodes.size), "start": int(sub[c.start_node]),
+                "stops": c.stop_reasons, "directions": len(c.directions), "linearity": c.linearity,
+                "spread": c.straightness,
+            })
+        if not chains or rnd + 1 == p.max_rounds:
+            break
+        # re-embed what is left: its own eigenmap is no longer dominated by the chains just removed
+        free = np.flatnonzero(segid < 0)
+        if free.size < max(2 * p.n0, p.min_segment_fraction * n, p.n_dims + 2):
+            break
+        Wf = W[free][:, free].tocsr()
+        _, lab_f = connected_components(Wf)
+        sub = free[lab_f == 0]
+        Wr = W[sub][:, sub].tocsr()
+        try:
+            Yr, _, _ = laplacian_eigenmap(Wr, p.n_dims, p)
+        except EigenbodyError:
+            break
+        Z = Yr * np.sqrt(sub.size)
+    reason = "; ".join(reasons)
+    timings["grow"] = time.perf_counter() - t2
+    info["stop_reason"] = reason
+    info["chains"] = chains_info
+    report("grow", 0.8)
+    t3 = time.perf_counter()
+    n_grown = len(types)
+    if p.remainder_segments:
+        for nodes, t, typ in _remainder_chains(W, segid, p, n):
+            segid[nodes] = len(types)
+            site[nodes] = t
+            types.append(typ)
+    info["n_remainder_segments"] = len(types) - n_grown
+    if not types:
+        return fail(f"no 1-D structure found ({reason})" + comp_msg, idx=idx, pts=pts, Y=Y, lam=lam, n=n,
+                    dropped=dropped)
+    n_left0 = int(np.sum(segid < 0))
+    _assign_leftovers(W, segid, site, p.leftover_max_hops)
+    info["leftover_before"] = n_left0
+    info["leftover_after"] = int(np.sum(segid < 0))
+    segments = tuple(
+        _make_segment(i, types[i], np.flatnonzero(segid == i), site, pts, Y, p) for i in range(len(types))
+    )
+    for s in segments:
+        site[s.nodes] = s.site_t
+    end_graph = build_end_graph(segments, n, spacing, p)
+    timings["segments"] = time.perf_counter() - t3
+    timings["total"] = time.perf_counter() - t0
+    report("done", 1.0)
+    close()
+    n_un = int(np.sum(segid < 0))
+    msg = (
+        f"{len(segments)} segment(s) ({sum(t == 2 for t in types)} of Type 2, {len(types) - n_grown} from the "
+        f"remainder) from {n} nodes; {n_un} unassigned; growing stopped: {reason}; solver {einfo['solver']}"
+        + comp_msg
+    )
+    return Segmentation(
+        ok=True, message=msg, node_index=idx, points_world=pts, embedding=Y, eigenvalues=lam, segment_id=segid,
+        site_t=site, segments=segments, end_graph=end_graph, dropped_components=dropped, info=info,
+    )
+
+
+def _reporter(progress):
+    """(report(stage, fraction), close()) for a progress argument: None, True (tqdm) or a callable."""
+    if progress is None or progress is False:
+        return (lambda stage, frac: None), (lambda: None)
+    if progress is True:
+        from tqdm import tqdm
+
+        bar = tqdm(total=100, desc="segment", unit="%", leave=False)
+
+        def report(stage, frac):
+            bar.set_postfix_str(stage)
+            bar.update(max(0, int(round(100 * frac)) - bar.n))
+
+        return report, bar.close
+    if not callable(progress):
+        raise EigenbodyError(f"progress: expected None, True or a callable, got {type(progress).__name__}")
+    return progress, (lambda: None)
+
+
+def _estimate_spacing(idx, pts) -> float:
+    if idx.shape[0] < 2:
+        return 1.0
+    di = idx - idx[0]
+    dp = pts - pts[0]
+    m = np.abs(di).sum(axis=1) > 0
+    if not np.any(m):
+        return 1.0
+    return float(np.median(np.linalg.norm(dp[m], axis=1) / np.linalg.norm(di[m], axis=1)))
+
+
+def _remainder_chains(W, segid, p: SegmentParams, n):
+    """The connected pieces of the nodes left after growing, large enough to be segments.
+
+    Each is parameterised by the Fiedler vector of its own subgraph (its
+    1-D coordinate); Type 2 when it touches two or more grown segments.
+    """
+    free = np.flatnonzero(segid < 0)
+    if free.size == 0:
+        return []
+    Wf = W[free][:, free].tocsr()
+    nc, lab = connected_components(Wf)
+    out = []
+    min_size = max(p.n0, p.min_segment_fraction * n)
+    for c in range(nc):
+        nodes = free[lab == c]
+        if nodes.size < min_size:
+            break  # components are sorted by size
+        sub = W[nodes][:, nodes].tocsr()
+        try:
+            y, _, _ = laplacian_eigenmap(sub, 1, p)
+            t = y[:, 0] * np.sqrt(nodes.size)
+        except EigenbodyError:
+            t = np.zeros(nodes.size)
+        touching = np.unique(segid[W[nodes].indices])
+        touching = touching[touching >= 0]
+        out.append((nodes, t - t.min(), 2 if touching.size >= 2 else 1))
+    return out
+
+
+def _assign_leftovers(W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, max_hops: int) -> None:
+    """Give unassigned nodes within ``max_hops`` graph hops the segment (and site) of the nearest assigned node."""
+    if max_hops <= 0:
+        return
+    ptr, ind = W.indptr, W.indices
+    q = deque(int(i) for i in np.flatnonzero(segid >= 0))
+    hops = np.where(segid >= 0, 0, -1)
+    while q:
+        i = q.popleft()
+        if hops[i] >= max_hops:
+            continue
+        for j in ind[ptr[i] : ptr[i + 1]]:
+            if hops[j] < 0:
+                hops[j] = hops[i] + 1
+                segid[j] = segid[i]
+                site[j] = site[i]
+                q.append(int(j))
+
+
+def _make_segment(sid, seg_type, nodes, site, pts, Y, p: SegmentParams) -> Segment:
+    t = site[nodes].astype(np.float64)
+    order = np.argsort(t, kind="stable")
+    nodes, t = nodes[order], t[order]
+    t = t - t[0]
+    V = pts[nodes]
+    k = V.shape[1]
+    spl = fit_curve(t, V, p.spline_knots, p.smoothing_lam)
+    ts = np.linspace(t[0], t[-1], p.curve_samples)
+    if spl is None or t[-1] <= t[0]:
+        curve = np.repeat(V.mean(axis=0, keepdims=True), p.curve_samples, axis=0)
+    else:
+        curve = spl(ts)
+    seg_len = np.linalg.norm(np.diff(curve, axis=0), axis=1)
+    length = float(seg_len.sum())
+    # thickness: distance of each node to the curve (nearest of densely resampled points)
+    dense_t = np.linspace(ts[0], ts[-1], 8 * p.curve_samples)
+    dense = spl(dense_t) if spl is not None and t[-1] > t[0] else np.repeat(curve[:1], dense_t.size, axis=0)
+    dist, nearest = _nearest(V, dense)
+    which = np.clip(np.rint(nearest / 8).astype(int), 0, p.curve_samples - 1)
+    thick = np.full(p.curve_samples, np.nan)
+    for j in range(p.curve_samples):
+        m = which == j
+        if np.any(m):
+            thick[j] = np.median(dist[m])
+    good = np.isfinite(thick)
+    if np.any(good) and not np.all(good):
+        thick = np.interp(np.arange(p.curve_samples), np.flatnonzero(good), thick[good])
+    nq = max(1, nodes.size // 10)
+    ends_eig = np.stack([Y[nodes[:nq]].mean(axis=0), Y[nodes[-nq:]].mean(axis=0)])
+    return Segment(
+        segment_id=int(sid), seg_type=int(seg_type), nodes=nodes.astype(np.int64), site_t=t, curve_world=curve,
+        curve_t=ts, length_m=length, thickness_m=thick, mean_thickness_m=float(np.mean(dist)),
+        ends_world=np.stack([curve[0], curve[-1]]) if k else curve[:2], ends_eig=ends_eig,
+    )
+
+
+def _nearest(P, Q, chunk=4096):
+    """Distance and index of the nearest row of Q for each row of P."""
+    d = np.empty(P.shape[0])
+    j = np.empty(P.shape[0], np.int64)
+    for a in range(0, P.shape[0], chunk):
+        D = np.linalg.norm(P[a : a + chunk, None, :] - Q[None, :, :], axis=2)
+        j[a : a + chunk] = np.argmin(D, axis=1)
+        d[a : a + chunk] = D[np.arange(D.shape[0]), j[a : a + chunk]]
+    return d, j
+
+
+def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParams | None = None) -> EndGraph:
+    """The graph of chain ends (paper Section 2.3).
+
+    Two ends of different segments are joined when their 3-D distance is below
+    ``max(end_distance_m, end_distance_voxels * spacing)``; the probability is
+    ``exp(-(d / sigma)^2 / 2)`` with ``sigma = end_sigma_fraction * threshold``.
+    The eigenspace distance (scaled by sqrt(n)) is recorded beside it.
+
+    Parameters
+    ----------
+    segments : sequence of Segment
+    n_nodes : int
+        Number of nodes (scales the eigenspace distance).
+    spacing : float
+        Node spacing (metres for voxels).
+    params : SegmentParams, optional
+
+    Returns
+    -------
+    EndGraph
+    """
+    p = params or SegmentParams()
+    thr = max(p.end_distance_m, p.end_distance_voxels * spacing)
+    sigma = p.end_sigma_fraction * thr
+    ends = [(s.segment_id, e) for s in segments for e in (0, 1)]
+    conns = []
+    for a in range(len(ends)):
+        for b in range(a + 1, len(ends)):
+            sa, ea = ends[a]
+            sb, eb = ends[b]
+            if sa == sb:
+                continue
+            dw = float(np.linalg.norm(segments[sa].ends_world[ea] - segments[sb].ends_world[eb]))
+            if dw >= thr:
+                continue
+            de = float(np.linalg.norm(segments[sa].ends_eig[ea] - segments[sb].ends_eig[eb]) * np.sqrt(n_nodes))
+            conns.append(EndConnection(ChainEnd(sa, ea), ChainEnd(sb, eb), float(np.exp(-0.5 * (dw / sigma) ** 2)),
+                                       dw, de))
+    conns.sort(key=lambda c: -c.probability)
+    return EndGraph(tuple(conns), tuple(s.seg_type == 2 for s in segments))
+

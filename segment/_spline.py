@@ -1,0 +1,338 @@
+"""Spline growing in eigenspace (paper Section 2.2).
+
+Works on the scaled eigenspace ``Z = sqrt(n) Y`` (unit mean-square
+coordinates). Everything here is plain arrays; the records are built in
+``_segment.py``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import make_smoothing_spline
+
+from ._params import SegmentParams
+
+__all__ = ["GrownChain", "grow_chains", "fit_curve"]
+
+
+@dataclass
+class GrownChain:
+    """One chain found by spline growing (internal, mutable while growing)."""
+
+    seg_type: int
+    nodes: np.ndarray  # (m,) int64
+    site_t: np.ndarray  # (m,) float64, end 0 at min t
+    start_node: int
+    directions: list = field(default_factory=list)  # principal directions used (d,) each
+    end_errors: list = field(default_factory=list)  # per growth step: (t_end, error, threshold)
+    stop_reasons: list = field(default_factory=list)
+    linearity: float = 0.0  # start cluster: s1^2 / sum s^2
+    straightness: float = 0.0  # RMS residual about the chain's spline / its eigenspace length
+
+
+def fit_curve(t: np.ndarray, X: np.ndarray, n_bins: int, lam: float | None = None):
+    """Smoothing spline X(t) fitted to bin means of (t, X); returns a callable or None.
+
+    Binning over t (equal-count bins) keeps the fit cheap for thousands of
+    nodes; each bin mean is weighted by its node count.
+    """
+    m = t.size
+    if m < 5:
+        return None
+    order = np.argsort(t, kind="stable")
+    ts, Xs = t[order], X[order]
+    nb = int(min(n_bins, max(5, m // 3)))
+    edges = np.linspace(0, m, nb + 1).astype(int)
+    tb, Xb, wb = [], [], []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        if b > a:
+            tb.append(ts[a:b].mean())
+            Xb.append(Xs[a:b].mean(axis=0))
+            wb.append(b - a)
+    tb = np.asarray(tb)
+    t_lo, t_span = tb[0], max(tb[-1] - tb[0], 1e-300)
+    tb = (tb - t_lo) / t_span
+    keep = np.r_[True, np.diff(tb) > 1e-9 * max(1.0, abs(tb[-1] - tb[0]))]
+    tb, Xb, wb = tb[keep], np.asarray(Xb)[keep], np.asarray(wb, float)[keep]
+    if tb.size < 5:
+        return None
+    try:
+        spl = make_smoothing_spline(tb, Xb, w=wb / wb.mean(), lam=lam)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    return _Curve(spl, t_lo, t_span)
+
+
+class _Curve:
+    """A spline fitted in normalised t, called with the original t."""
+
+    def __init__(self, spl, t_lo, t_span):
+        self.spl, self.t_lo, self.t_span = spl, t_lo, t_span
+
+    def __call__(self, t):
+        return self.spl((np.asarray(t) - self.t_lo) / self.t_span)
+
+    def tangent(self, t):
+        return self.spl.derivative()((np.asarray(t) - self.t_lo) / self.t_span)
+
+
+def _unit(v):
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else v
+
+
+def _rotate_towards(u, v, angle):
+    """Unit vector at ``angle`` from unit u in the plane of u and v, on v's side."""
+    w = v - (v @ u) * u
+    nw = np.linalg.norm(w)
+    if nw < 1e-12:
+        return u
+    return np.cos(angle) * u + np.sin(angle) * (w / nw)
+
+
+def _line_error(P, u):
+    """RMS distance of points P (m, d) from the line through their mean along unit u."""
+    Q = P - P.mean(axis=0)
+    R = Q - np.outer(Q @ u, u)
+    return float(np.sqrt(np.mean(np.sum(R * R, axis=1))))
+
+
+def _start_directions(Z, x0_node, cluster, p: SegmentParams):
+    """PCA of the start cluster about x0: Type 1 (one direction) or Type 2 (two).
+
+    Returns (linearity, [(direction, member nodes), ...]).
+    """
+    x0 = Z[x0_node]
+    D = Z[cluster] - x0
+    _, s, Vt = np.linalg.svd(D, full_matrices=False)
+    lin = float(s[0] ** 2 / max(np.sum(s**2), 1e-300))
+    ua = Vt[0]
+    ub = Vt[1] if Vt.shape[0] > 1 else np.zeros_like(ua)
+    # Directions of the cluster's nodes in the plane of the two principal components.
+    P2 = np.c_[D @ ua, D @ ub]
+    r = np.linalg.norm(P2, axis=1)
+    far = r > 1e-9
+    if not np.any(far):
+        return lin, []
+    ang = np.arctan2(P2[:, 1], P2[:, 0])
+    # two-means on the unit circle, started from the extreme angles along ua
+    c = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    U2 = P2 / np.maximum(r, 1e-300)[:, None]
+    for _ in range(10):
+        lab = np.argmax(U2 @ c.T, axis=1)
+        for g in range(2):
+            if np.any(lab == g):
+                c[g] = _unit(U2[lab == g].mean(axis=0))
+    frac = np.bincount(lab[far], minlength=2) / max(far.sum(), 1)
+    cosang = float(np.clip(c[0] @ c[1], -1, 1))
+    sep = np.degrees(np.arccos(cosang))
+    if frac.min() >= p.type2_min_fraction and sep >= p.type2_min_angle_deg:
+        out = []
+        for g in range(2):
+            u = _unit(c[g, 0] * ua + c[g, 1] * ub)
+            out.append((u, cluster[lab == g]))
+        return lin, out
+    u = _unit(ua * np.sign(np.sum(D @ ua)) if np.sum(D @ ua) != 0 else ua)
+    del ang
+    return lin, [(u, cluster)]
+
+
+def _mark_neighbours(W, nodes, mask):
+    """Set mask at the graph neighbours of ``nodes`` (W csr)."""
+    ptr, ind = W.indptr, W.indices
+    for i in nodes:
+        mask[ind[ptr[i] : ptr[i + 1]]] = True
+
+
+def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: GrownChain):
+    """Grow one spline from x0 along u0. Returns (nodes, t) with t >= 0 increasing outwards."""
+    x0 = Z[x0_node]
+    nodes = [np.asarray(seed_nodes, np.int64)]
+    t_all = [(Z[seed_nodes] - x0) @ u0]
+    taken = np.zeros(Z.shape[0], bool)
+    taken[seed_nodes] = True
+    taken[x0_node] = True
+    frontier = np.zeros(Z.shape[0], bool)
+    if W is not None:
+        _mark_neighbours(W, np.r_[x0_node, seed_nodes], frontier)
+    u = u0
+    anchor = x0
+    tau = 0.0
+    step = max(3, int(round(p.step_fraction * n0)))
+    window = max(5, int(round(p.window_factor * n0)))
+    step_err = []  # end error of each accepted step, to trim the junction's onset at the end
+    while True:
+        t_cat = np.concatenate(t_all)
+        n_cat = np.concatenate(nodes)
+        t_max = float(t_cat.max())
+        win = np.argsort(t_cat)[-window:]
+        spl = fit_curve(t_cat[win], Z[n_cat[win]], p.spline_knots, p.smoothing_lam)
+        end = spl(t_max) if spl is not None else Z[n_cat[win]].mean(axis=0)
+        # direction update when the spline's end tangent has turned away from u
+        if spl is not None:
+            tan = _unit(spl.tangent(t_max))
+            if np.degrees(np.arccos(np.clip(tan @ u, -1, 1))) > p.turn_angle_deg:
+                Pw = Z[n_cat[win]]
+                _, _, Vt = np.linalg.svd(Pw - Pw.mean(axis=0), full_matrices=False)
+                ut = Vt[0] * np.sign(Vt[0] @ u) if Vt[0] @ u != 0 else Vt[0]
+                e_k = _line_error(Pw, u)
+                e_k1 = _line_error(Pw, ut)
+                theta_m = np.radians(p.theta_max_deg) * e_k / max(e_k + p.theta_error_factor * e_k1, 1e-300)
+                if np.arccos(np.clip(ut @ u, -1, 1)) > theta_m:
+                    ut = _rotate_towards(u, ut, theta_m)
+                anchor = end
+                tau = t_max
+                u = _unit(ut)
+                rec.directions.append(u)
+        # candidates: the free nodes nearest the growing end
+        cand_pool = np.flatnonzero(free & ~taken & frontier) if W is not None else np.flatnonzero(free & ~taken)
+        if cand_pool.size == 0:
+            rec.stop_reasons.append("no free nodes left")
+            break
+        dist = np.linalg.norm(Z[cand_pool] - end, axis=1)
+        k = min(step, cand_pool.size)
+        sel = cand_pool[np.argpartition(dist, k - 1)[:k]]
+        t_new = tau + (Z[sel] - anchor) @ u
+        # end error: residual of the new nodes from the spline refitted with them
+        if p.end_error_mode == "refit":
+            t_try = np.r_[t_cat[win], t_new]
+            n_try = np.r_[n_cat[win], sel]
+            spl2 = fit_curve(t_try, Z[n_try], p.spline_knots, p.smoothing_lam)
+        else:
+            spl2 = spl
+        if spl2 is None:
+            res = np.linalg.norm(Z[sel] - end, axis=1)
+        else:
+            res = np.linalg.norm(Z[sel] - spl2(np.clip(t_new, None, t_max) if spl2 is spl else t_new), axis=1)
+        err = float(np.mean(res))
+        t_w = t_cat[win]
+        extent = float(t_w.max() - t_w.min())
+        rel = err / max(extent, 1e-12)
+        rec.end_errors.append((t_max, err, extent, rel))
+        if err > p.end_error_threshold and rel > p.end_error_relative_threshold and n_cat.size >= window:
+            rec.stop_reasons.append(
+                f"end error {err:.3g} > {p.end_error_threshold:.3g} (relative {rel:.3g} > {p.end_error_relative_threshold:.3g})"
+            )
+            break
+        nodes.append(sel)
+        t_all.append(t_new)
+        step_err.append(err)
+        taken[sel] = True
+        if W is not None:
+            _mark_neighbours(W, sel, frontier)
+    # trim the onset of the junction: trailing steps whose error already rose
+    # above end_trim_fraction * threshold (the first entry holds the seeds)
+    base = float(np.median(step_err)) if step_err else 0.0
+    trim = max(p.end_trim_fraction * p.end_error_threshold, p.end_trim_factor * base)
+    k = len(step_err)
+    while k > 0 and step_err[k - 1] > trim:
+        k -= 1
+    if k < len(step_err):
+        rec.stop_reasons.append(f"trimmed {len(step_err) - k} end step(s) with error > {trim:.3g}")
+        nodes, t_all = nodes[: k + 1], t_all[: k + 1]
+    n_cat = np.concatenate(nodes)
+    t_cat = np.concatenate(t_all)
+    return n_cat, t_cat
+
+
+def _chain_spread(Z, nodes, t, p: SegmentParams) -> float:
+    """RMS distance of a chain's nodes from its d-D spline, over the spline's eigenspace length."""
+    spl = fit_curve(t, Z[nodes], p.spline_knots, p.smoothing_lam)
+    if spl is None:
+        return np.inf
+    res = np.linalg.norm(Z[nodes] - spl(t), axis=1)
+    ts = np.linspace(t.min(), t.max(), 64)
+    length = float(np.sum(np.linalg.norm(np.diff(spl(ts), axis=0), axis=1)))
+    return float(np.sqrt(np.mean(res**2)) / max(length, 1e-12))
+
+
+def grow_chains(Z: np.ndarray, params: SegmentParams, W=None, progress=None, n_ref: int | None = None) -> tuple[list[GrownChain], str]:
+    """Grow chains until few nodes are left or no 1-D start cluster is found.
+
+    Parameters
+    ----------
+    Z : (n, d) float64
+        Scaled eigenspace coordinates.
+    params : SegmentParams
+
+    Returns
+    -------
+    chains : list of GrownChain
+    reason : str
+        Why growing stopped.
+    """
+    p = params
+    n = Z.shape[0]
+    n_ref = n if n_ref is None else int(n_ref)  # node count the size thresholds refer to
+    n0 = max(p.n0, int(round(p.n0_fraction * n_ref)))
+    free = np.ones(n, bool)
+    tried = np.zeros(n, bool)
+    chains: list[GrownChain] = []
+    norms = np.linalg.norm(Z, axis=1)
+    norm_max = float(norms.max()) if n else 0.0
+    reason = ""
+    attempts: list = []  # (start node, linearity, chain size, spread) of every start tried
+    while True:
+        if free.sum() <= p.unassigned_fraction * n_ref:
+            reason = f"unassigned fraction {free.sum() / n_ref:.3f} <= {p.unassigned_fraction}"
+            break
+        if len(chains) >= p.max_segments:
+            reason = f"reached max_segments={p.max_segments}"
+            break
+        if free.sum() < n0:
+            reason = f"fewer than N0={n0} nodes left"
+            break
+        cand = np.flatnonzero(free & ~tried)
+        if cand.size == 0:
+            reason = "no start node with a strong 1-D structure left"
+            break
+        x0 = int(cand[np.argmax(norms[cand])])
+        if norms[x0] < p.start_norm_fraction * norm_max:
+            reason = f"no start node with a strong 1-D structure left (norm below {p.start_norm_fraction} of the largest)"
+            break
+        if len(attempts) >= p.max_attempts:
+            reason = f"no strong 1-D structure in {p.max_attempts} start attempts"
+            break
+        pool = np.flatnonzero(free)
+        dist = np.linalg.norm(Z[pool] - Z[x0], axis=1)
+        cluster = pool[np.argsort(dist, kind="stable")[: n0 + 1]]
+        cluster = cluster[cluster != x0][:n0]
+        lin, dirs = _start_directions(Z, x0, cluster, p)
+        if lin < p.linearity_min or not dirs:
+            attempts.append((x0, lin, 0, np.nan, []))
+            tried[cluster] = True
+            tried[x0] = True
+            continue
+        seg_type = 2 if len(dirs) == 2 else 1
+        rec = GrownChain(seg_type=seg_type, nodes=np.zeros(0, np.int64), site_t=np.zeros(0), start_node=x0)
+        parts = []
+        busy = free.copy()
+        for u0, members in dirs:
+            nn, tt = _grow_one(Z, W if params.grow_on_graph else None, x0, u0, members, busy, p, n0, rec)
+            busy[nn] = False
+            parts.append((nn, tt))
+        if seg_type == 1:
+            nodes = np.r_[x0, parts[0][0]]
+            t = np.r_[0.0, parts[0][1]]
+        else:
+            nodes = np.r_[x0, parts[0][0], parts[1][0]]
+            t = np.r_[0.0, -parts[0][1], parts[1][1]]
+        nodes, first = np.unique(nodes, return_index=True)
+        t = t[first]
+        spread = _chain_spread(Z, nodes, t, p)
+        attempts.append((x0, lin, int(nodes.size), spread, rec.stop_reasons))
+        if nodes.size < max(n0, p.min_segment_fraction * n_ref) or spread > p.max_chain_spread:
+            # not a segment: never start from these nodes again, leave them free
+            tried[nodes] = True
+            continue
+        rec.linearity = lin
+        rec.straightness = spread
+        rec.nodes = nodes
+        rec.site_t = t - t.min()
+        free[nodes] = False
+        chains.append(rec)
+        if progress is not None:
+            progress(len(chains), int(free.sum()))
+    return chains, reason, attempts
