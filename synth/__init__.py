@@ -5,7 +5,7 @@ rendering functions (with ``PYOPENGL_PLATFORM=osmesa`` unless set).
 Conventions: ``docs/synth.md`` and ``docs/conventions.md``.
 """
 
-from ._body import FINE_PARTS, Body, body_from_truth, pose_body, voxelize_body
+from ._body import FINE_PARTS, Body, body_from_truth, pose_body, self_intersections, voxelize_body
 from ._noise import Noise, apply_noise
 from ._params import DEFAULTS, SynthParams
 from ._pose import (
@@ -52,6 +52,7 @@ __all__ = [
     "pose_body",
     "body_from_truth",
     "voxelize_body",
+    "self_intersections",
     "RoundCone",
     "Ellipsoid",
     "solid_from_dict",

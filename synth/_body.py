@@ -141,13 +141,52 @@ def _forward(subject: Subject, angles: Mapping[str, float], dims: dict | None = 
         pa = pk + Rk @ [0.0, 0.0, -d["shank"]]
         heel = pa + Ra @ [0.0, -0.22 * d["foot"] + d["r_heel"], -d["ankle_h"] + d["r_heel"]]
         toe = pa + Ra @ [0.0, 0.78 * d["foot"] - d["r_toe"], -d["ankle_h"] + d["r_toe"]]
-        r_hip = min(d["r_hip"], 0.95 * d["hip_half"] + 0.5 * d["r_hip"])
+        # The thighs never overlap each other standing (keeps the legs apart at the crotch).
+        r_hip = min(d["r_hip"], 0.97 * d["hip_half"])
         solids.append(RoundCone(f"{side}_thigh", f"{side}_leg", ph, pk, r_hip, d["r_knee"]))
         solids.append(RoundCone(f"{side}_shank", f"{side}_leg", pk, pa, d["r_knee"], d["r_ankle"]))
         solids.append(RoundCone(f"{side}_foot", f"{side}_leg", heel, toe, d["r_heel"], d["r_toe"]))
         joints[f"{side}_hip"], joints[f"{side}_knee"], joints[f"{side}_ankle"] = ph, pk, pa
         radius[f"{side}_hip"], radius[f"{side}_knee"], radius[f"{side}_ankle"] = r_hip, d["r_knee"], d["r_ankle"]
     return solids, joints, radius
+
+
+def _rest_overlaps(subject: Subject) -> frozenset:
+    """Pairs of solids of different parts that overlap where they join (limb roots).
+
+    Measured in a T pose with the legs a little apart, where no limb touches
+    anything but its root.
+    """
+    angles = {"left_shoulder_elev": 90.0, "right_shoulder_elev": 90.0,
+              "left_hip_abd": 10.0, "right_hip_abd": 10.0}
+    solids, _, _ = _forward(subject, angles)
+    return frozenset(_overlapping_pairs(solids, 0.0))
+
+
+def _overlapping_pairs(solids, tol_m: float) -> set:
+    """{(name_a, name_b)} of solids of different parts penetrating by more than tol_m."""
+    verts = [s.mesh(n_around=12, n_cap=4)[0] for s in solids]
+    boxes = [s.bounds() for s in solids]
+    pairs = set()
+    for i, a in enumerate(solids):
+        for j, b in enumerate(solids):
+            if j <= i or a.part == b.part:
+                continue
+            if np.any(boxes[i][0] > boxes[j][1] + tol_m) or np.any(boxes[j][0] > boxes[i][1] + tol_m):
+                continue
+            if b.sdf(verts[i]).min() < -tol_m or a.sdf(verts[j]).min() < -tol_m:
+                pairs.add((a.name, b.name))
+    return pairs
+
+
+def self_intersections(subject: Subject, angles_deg: Mapping[str, float], tol_m: float = 0.01) -> set:
+    """Pairs of solids of different parts that interpenetrate by more than ``tol_m``.
+
+    Pairs that overlap at rest (a limb's root sphere inside the trunk) are not
+    counted. Used by :func:`synth.random_pose` to reject impossible poses.
+    """
+    solids, _, _ = _forward(subject, angles_deg)
+    return _overlapping_pairs(solids, tol_m) - _rest_overlaps(subject)
 
 
 def _min_sdf(solids, points: np.ndarray) -> np.ndarray:

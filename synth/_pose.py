@@ -257,8 +257,8 @@ def _build_library() -> tuple[dict[str, Pose], dict[str, str]]:
         "right_hip_flex": 60.0, "right_knee_flex": 75.0, "right_ankle_flex": 10.0,
         "left_hip_flex": -15.0, "left_knee_flex": 45.0, "left_ankle_flex": -30.0,
         "left_shoulder_plane": 90.0, "left_shoulder_elev": 45.0, "left_elbow_flex": 95.0,
-        "right_shoulder_plane": -90.0, "right_shoulder_elev": 35.0, "right_elbow_flex": 85.0,
-        "left_shoulder_twist": 30.0, "right_shoulder_twist": 30.0,
+        "right_shoulder_plane": -60.0, "right_shoulder_elev": 40.0, "right_elbow_flex": 80.0,
+        "left_shoulder_twist": 30.0, "right_shoulder_twist": 20.0,
     })
     add("open", "reach_up", _sym(shoulder_plane=60.0, shoulder_elev=165.0, elbow_flex=5.0,
                                  neck_flex=-15.0))
@@ -273,7 +273,7 @@ def _build_library() -> tuple[dict[str, Pose], dict[str, str]]:
     add("contact", "hand_on_head",
         {"right_shoulder_plane": 30.0, "right_shoulder_elev": 150.0, "right_shoulder_twist": 0.0,
          "right_elbow_flex": 120.0, "left_shoulder_elev": 10.0},
-        (Contact("right_hand", "head", _arm("right"), depth=0.4),))
+        (Contact("right_hand", "head", _arm("right"), depth=0.15),))
     add("contact", "arms_at_sides",
         _sym(shoulder_plane=180.0, shoulder_elev=2.0, elbow_flex=5.0),
         (Contact("right_elbow", "trunk", _arm("right"), depth=0.25),
@@ -288,7 +288,7 @@ def _build_library() -> tuple[dict[str, Pose], dict[str, str]]:
         {"spine_flex": 15.0, "left_hip_flex": 75.0, "left_knee_flex": 90.0,
          "right_shoulder_plane": 130.0, "right_shoulder_elev": 50.0, "right_elbow_flex": 20.0,
          "left_shoulder_elev": 15.0},
-        (Contact("right_hand", "left_knee", _arm("right") + ("spine_flex",), depth=0.4),))
+        (Contact("right_hand", "left_knee", _arm("right") + ("spine_flex",), depth=0.2),))
     # --------------------------------------------------------------- other
     add("other", "stand", _sym(shoulder_elev=8.0, elbow_flex=10.0))
     add("other", "sit", _sym(hip_flex=90.0, knee_flex=5.0, spine_flex=5.0, shoulder_plane=90.0,
@@ -297,7 +297,7 @@ def _build_library() -> tuple[dict[str, Pose], dict[str, str]]:
     add("other", "crouch", _sym(hip_flex=115.0, knee_flex=130.0, ankle_flex=30.0, spine_flex=25.0,
                                 shoulder_plane=90.0, shoulder_elev=50.0, elbow_flex=20.0))
     add("other", "lean", {"spine_bend": 20.0, "chest_bend": 12.0, "neck_bend": -10.0,
-                          "left_shoulder_elev": 30.0, "right_shoulder_elev": 5.0,
+                          "left_shoulder_elev": 30.0, "right_shoulder_elev": 25.0,
                           "right_hip_abd": 5.0, "left_hip_abd": 5.0})
     add("other", "leg_raised", {"right_hip_flex": 70.0, "right_knee_flex": 15.0,
                                 "left_shoulder_elev": 60.0, "right_shoulder_elev": 60.0})
@@ -319,19 +319,36 @@ POSES, POSE_CLASS = _build_library()
 _SAMPLER_SPREAD = {"pelvis": 0.15, "spine": 0.3, "chest": 0.3, "neck": 0.3}
 
 
-def random_pose(rng: np.random.Generator, name: str = "random") -> Pose:
-    """Draw a pose within :data:`DOF_LIMITS_DEG`.
+def random_pose(rng: np.random.Generator, name: str = "random", max_tries: int = 200) -> Pose:
+    """Draw a pose within :data:`DOF_LIMITS_DEG` whose limbs do not pass through the body.
 
     Each angle is drawn from a normal distribution centred inside its range
     (near rest for the trunk) and clipped to the limits, so that every angle
-    is anatomically possible and the body is mostly upright.
+    is anatomically possible and the body is mostly upright. Draws in which
+    solids of different parts interpenetrate by more than 1 cm (for the
+    default subject; touching is allowed) are rejected and drawn again.
 
     Parameters
     ----------
     rng : numpy.random.Generator
+    name : str
+    max_tries : int
+        Draws before giving up on the collision test (the last draw is kept).
     """
     if not isinstance(rng, np.random.Generator):
         raise EigenbodyError(f"random_pose: rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    from ._body import self_intersections
+    from ._subject import default_subject
+
+    subject = default_subject()
+    for _ in range(max_tries):
+        angles = _draw_angles(rng)
+        if not self_intersections(subject, angles):
+            break
+    return Pose(name, angles)
+
+
+def _draw_angles(rng: np.random.Generator) -> dict[str, float]:
     angles = {}
     for k, (lo, hi) in DOF_LIMITS_DEG.items():
         base = k.split("_")[0]
@@ -346,4 +363,4 @@ def random_pose(rng: np.random.Generator, name: str = "random") -> Pose:
     side = "left" if rng.random() < 0.5 else "right"
     angles[f"{side}_hip_flex"] = float(np.clip(angles[f"{side}_hip_flex"], -15.0, 20.0))
     angles[f"{side}_knee_flex"] = float(np.clip(angles[f"{side}_knee_flex"], 0.0, 20.0))
-    return Pose(name, angles)
+    return angles

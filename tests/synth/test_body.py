@@ -176,6 +176,20 @@ def test_open_poses_keep_hands_off_the_trunk():
             assert body.penetration_m(f"{side}_forearm", "trunk") < -0.02, name
 
 
+def test_poses_do_not_pass_through_the_body():
+    """Open and other library poses, and random poses, keep limbs out of the body."""
+    subject = synth.default_subject()
+    for name, cls in synth.POSE_CLASS.items():
+        if cls != "contact":
+            assert not synth.self_intersections(subject, synth.POSES[name].angles_deg), name
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        assert not synth.self_intersections(subject, synth.random_pose(rng).angles_deg)
+    # The check does see a forearm pushed into the trunk.
+    bad = {"right_shoulder_plane": 180.0, "right_shoulder_elev": 20.0, "right_elbow_flex": 90.0}
+    assert any("right_" in a or "right_" in b for a, b in synth.self_intersections(subject, bad))
+
+
 def test_mirror_pose_mirrors_the_body():
     walk = synth.POSES["walk"]
     a = synth.pose_body(synth.default_subject(), walk)
