@@ -18,6 +18,7 @@ import statistics
 import sys
 import time
 import tracemalloc
+from functools import partial
 
 import numpy as np
 
@@ -106,13 +107,14 @@ def main(argv=None) -> int:
             print(f"first octree call (fills the per-camera lens cache): "
                   f"{(time.perf_counter() - t) * 1e3:.0f} ms")
             first = False
-        t_oct, occ_oct = timed(lambda: carve_octree(rig, sils, origin, size, shape, params), args.repeats)
-        t_den, occ_den = timed(lambda: carve_dense(rig, sils, origin, size, shape, params),
-                               args.dense_repeats)
-        fparams = CarveParams(voxel_size_m=size)
-        t_frame, res = timed(lambda: carve_frame(rig, sils, fparams, BOUNDS), max(1, args.repeats // 2))
-        mem_oct = peak_mb(lambda: carve_octree(rig, sils, origin, size, shape, params))
-        mem_den = peak_mb(lambda: carve_dense(rig, sils, origin, size, shape, params))
+        octree = partial(carve_octree, rig, sils, origin, size, shape, params)
+        dense = partial(carve_dense, rig, sils, origin, size, shape, params)
+        frame = partial(carve_frame, rig, sils, CarveParams(voxel_size_m=size), BOUNDS)
+        t_oct, occ_oct = timed(octree, args.repeats)
+        t_den, occ_den = timed(dense, args.dense_repeats)
+        t_frame, res = timed(frame, max(1, args.repeats // 2))
+        mem_oct = peak_mb(octree)
+        mem_den = peak_mb(dense)
         row = {
             "grid": n,
             "voxel_size_m": size,
