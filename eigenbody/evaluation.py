@@ -304,6 +304,10 @@ def class_table(rows: Sequence[Mapping], methods: Sequence[str]) -> list[dict]:
                 "joint_median_mm_strict": float(np.median(js)) if js.size else float("nan"),
                 "joint_median_mm_mirror": float(np.median(jm)) if jm.size else float("nan"),
                 "joint_p90_mm_mirror": float(np.percentile(jm, 90)) if jm.size else float("nan"),
+                "joints_missing": float(
+                    sum(int(r.get("joints_missing", 0) or 0) for r in sel)
+                    / max(1, sum(int(r.get("joints_missing", 0) or 0) + len(r.get("joint_errors_mm", []))
+                                 for r in sel))),
                 "curve_mm_mirror": _mean(sel, "curve_mm_mirror"),
                 "mean_iou_mirror": _mean(sel, "mean_iou_mirror"),
             })
@@ -313,7 +317,7 @@ def class_table(rows: Sequence[Mapping], methods: Sequence[str]) -> list[dict]:
 def format_class_table(table: Sequence[Mapping]) -> str:
     """The by-class table as aligned text (what ``eigenbody eval`` prints)."""
     head = (f"{'method':<10} {'class':<8} {'n':>3} {'fail':>4} | {'acc strict':>10} {'acc mirror':>10} | "
-            f"{'reg strict':>10} {'reg mirror':>10} | {'joint med':>9} {'p90':>6} {'curve':>6}")
+            f"{'reg strict':>10} {'reg mirror':>10} | {'joint med':>9} {'p90':>6} {'miss':>4} {'curve':>6}")
     lines = [head, "-" * len(head)]
     for t in table:
         lines.append(
@@ -321,7 +325,7 @@ def format_class_table(table: Sequence[Mapping]) -> str:
             f"{100 * t['label_acc_strict']:>9.1f}% {100 * t['label_acc_mirror']:>9.1f}% | "
             f"{100 * t['reg_correct_strict']:>9.0f}% {100 * t['reg_correct_mirror']:>9.0f}% | "
             f"{t['joint_median_mm_mirror']:>7.1f}mm {t['joint_p90_mm_mirror']:>6.0f} "
-            f"{t['curve_mm_mirror']:>6.1f}"
+            f"{100 * t['joints_missing']:>3.0f}% {t['curve_mm_mirror']:>6.1f}"
         )
     return "\n".join(lines)
 
@@ -340,12 +344,12 @@ def _markdown(suite: Suite, table, rows, methods, wall_s, workers, plots) -> str
     md.append(markdown_table(
         ["method", "class", "n", "failed", "label acc strict", "label acc mirror-inv",
          "reg. correct strict", "reg. correct mirror-inv", "joint median mm (strict)",
-         "joint median mm (mirror-inv)", "joint p90 mm", "curve mm"],
+         "joint median mm (mirror-inv)", "joint p90 mm", "joints missing", "curve mm"],
         [[t["method"], t["pose_class"], t["n"], t["failed"],
           f"{100 * t['label_acc_strict']:.1f} %", f"{100 * t['label_acc_mirror']:.1f} %",
           f"{100 * t['reg_correct_strict']:.0f} %", f"{100 * t['reg_correct_mirror']:.0f} %",
           t["joint_median_mm_strict"], t["joint_median_mm_mirror"], t["joint_p90_mm_mirror"],
-          t["curve_mm_mirror"]] for t in table]))
+          f"{100 * t['joints_missing']:.0f} %", t["curve_mm_mirror"]] for t in table]))
     md += ["", *[f"![{p.stem}]({p.name})" for p in plots], ""]
     # per joint, mirror-invariant, the method
     md += ["## Joint errors of the method by joint (mirror-invariant, mm)", ""]

@@ -30,7 +30,7 @@ import json
 import os
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -319,8 +319,9 @@ def write_frame_outputs(result: FrameResult, rig: Rig, frame: Frame, out_dir: Pa
                 truth_joints_world=truth_j, title=title,
             )
         if seg is not None and seg.n_nodes > 0:
-            segment.plot_eigenspace(seg, out_dir / "eigenspace.png")
-            segment.plot_segments_3d(seg, out_dir / "segments.png")
+            # subsampled: a scatter matrix of every voxel takes seconds to draw
+            segment.plot_eigenspace(seg, out_dir / "eigenspace.png", max_points=4000)
+            segment.plot_segments_3d(seg, out_dir / "segments.png", max_points=8000)
     summary = frame_summary(result, score)
     summary["timings_s"]["outputs"] = time.perf_counter() - t0
     write_json(out_dir / "summary.json", summary)
@@ -361,6 +362,20 @@ def _process(frame_or_id, rig: Rig, frames_dir: str, score_truth: bool) -> dict:
             "message": f"{type(exc).__name__}: {exc}",
             "traceback": traceback.format_exc(), "timings_s": {},
         }
+
+
+def _plain(o):
+    if isinstance(o, Mapping):
+        return {k: _plain(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return type(o)(_plain(v) for v in o)
+    return o
+
+
+def _picklable(frame: Frame) -> Frame:
+    """The frame with plain dicts (mapping proxies do not pickle) for a worker process."""
+    return Frame(frame.frame_id, dict(frame.silhouettes), dict(frame.images or {}),
+                 _plain(frame.truth) if frame.truth is not None else None)
 
 
 def run_capture(
@@ -417,7 +432,7 @@ def run_capture(
         frames_dir = tmp / "frames"
         frames_dir.mkdir()
         bar = tqdm(total=len(ids), desc="frames", unit="frame", disable=not progress or len(ids) < 2)
-        jobs = ids if root is not None else [capture.frame(f) for f in ids]
+        jobs = ids if root is not None else [_picklable(capture.frame(f)) for f in ids]
         if workers == 1 or len(ids) == 1:
             _worker_init(root, config)
             if root is None:

@@ -191,7 +191,7 @@ def plot_skeleton_overlay(
     """
     plt = _plt()
     names = list(cameras) if cameras else default_overlay_cameras(rig, 2)
-    fig, axes = plt.subplots(1, len(names), figsize=(5.0 * len(names), 4.2), dpi=90, squeeze=False)
+    fig, axes = plt.subplots(1, len(names), figsize=(4.0 * len(names), 5.2), dpi=90, squeeze=False)
     for ax, name in zip(axes[0], names, strict=True):
         cam = rig[name]
         img = frame.images.get(name) if frame.images else None
@@ -215,9 +215,19 @@ def plot_skeleton_overlay(
             jn = list(truth_joints_world)
             uv = cam.project(np.stack([np.asarray(truth_joints_world[j], float) for j in jn]))
             ax.plot(uv[:, 0], uv[:, 1], "x", ms=5, color="white", mew=1.0)
-        ax.set_xlim(-0.5, cam.width - 0.5)
-        ax.set_ylim(cam.height - 0.5, -0.5)
-        ax.set_title(f"camera {name}", fontsize=9)
+        # crop to the subject (silhouette box with a margin), inside the image
+        sil = np.asarray(frame.silhouettes[name], bool)
+        if sil.any():
+            vv, uu = np.nonzero(sil)
+            pad = 0.15 * max(np.ptp(uu), np.ptp(vv)) + 10
+            u0, u1 = max(-0.5, uu.min() - pad), min(cam.width - 0.5, uu.max() + pad)
+            v0, v1 = max(-0.5, vv.min() - pad), min(cam.height - 0.5, vv.max() + pad)
+        else:
+            u0, u1, v0, v1 = -0.5, cam.width - 0.5, -0.5, cam.height - 0.5
+        ax.set_xlim(u0, u1)
+        ax.set_ylim(v1, v0)
+        ax.set_title(f"camera {name}  (o estimated joints, x truth)" if truth_joints_world
+                     else f"camera {name}", fontsize=9)
         ax.set_axis_off()
     if title:
         fig.suptitle(title, fontsize=10)
@@ -304,15 +314,19 @@ def plot_suite(rows: Sequence[Mapping], methods: Sequence[str], classes: Sequenc
 
     fig, ax = plt.subplots(figsize=(6, 4), dpi=90)
     for m in methods:
+        sel = [r for r in rows if r["method"] == m]
         errs = np.sort(np.concatenate(
-            [np.asarray(r.get("joint_errors_mm", []), float) for r in rows if r["method"] == m]
-            or [np.zeros(0)]
+            [np.asarray(r.get("joint_errors_mm", []), float) for r in sel] or [np.zeros(0)]
         ))
+        # missing joints count in the denominator: they are never within any error
+        total = errs.size + sum(int(r.get("joints_missing", 0) or 0) for r in sel)
         if errs.size:
-            ax.plot(errs, np.arange(1, errs.size + 1) / errs.size, label=m)
+            ax.plot(np.r_[0.0, errs], np.r_[0.0, np.arange(1, errs.size + 1) / total], label=m)
     ax.axvline(20, color="k", ls=":", lw=0.8)
+    ax.text(21, 0.02, "2 cm", fontsize=7)
     ax.set_xlabel("joint error, mirror-invariant (mm)")
-    ax.set_ylabel("fraction of joints")
+    ax.set_ylabel("fraction of truth joints (missing ones never count)")
+    ax.set_ylim(0, 1)
     ax.set_xlim(0, 300)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
