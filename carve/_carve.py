@@ -24,7 +24,7 @@ from ._project import (
 
 __all__ = ["carve_dense", "carve_octree", "grid_for_bounds"]
 
-_DENSE_CHUNK_VOXELS = 1 << 21
+_DENSE_CHUNK_VOXELS = 1 << 16
 _TOP_CELLS_PER_AXIS_LOG2 = 3  # the octree starts with about 8 cells along the longest axis
 
 

@@ -143,10 +143,14 @@ def reprojection_iou(
             pix, z = pix[front], z[front]
             f = float(np.sqrt(abs(np.linalg.det(cam.K[:2, :2]))))
             r = np.minimum(_SPLAT_RADIUS_VOXELS * voxel_size_m * f / z, _MAX_SPLAT_PX)
-            b = int(np.ceil(r.max())) if r.size else 0
+            r_max = float(r.max()) if r.size else 0.0
+            b = int(np.floor(r_max + 0.5))
             off = np.arange(-b, b + 1)
             ou, ov = np.meshgrid(off, off)
             ou, ov = ou.ravel(), ov.ravel()
+            # a point lies within half a pixel of its pixel's centre: skip offsets out of reach
+            reach = np.maximum(np.abs(ou) - 0.5, 0) ** 2 + np.maximum(np.abs(ov) - 0.5, 0) ** 2
+            ou, ov = ou[reach <= r_max * r_max], ov[reach <= r_max * r_max]
             cu = np.floor(pix[:, 0] + 0.5).astype(np.int64)
             cv = np.floor(pix[:, 1] + 0.5).astype(np.int64)
             for du, dv in zip(ou, ov, strict=True):
