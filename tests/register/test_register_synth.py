@@ -84,7 +84,7 @@ def test_random_subjects_register(oracle_seg):
 
 def test_hands_on_hips_loop_back(oracle_seg):
     body = synth.pose_body(synth.default_subject(), "hands_on_hips", (0, 0, 0), 20.0)
-    seg, _o, _occ, tl, pieces = oracle_seg(body, VOXEL_M, link_m=0.15)
+    seg, _o, _occ, tl, pieces = oracle_seg(body, VOXEL_M, link_m=0.25)
     arms = [k for k, p in enumerate(pieces) if PARTS[p - 1].endswith("_arm")]
     loops = [k for k in arms if seg.segments[k].seg_type == 2]
     reg = register.register(seg)
