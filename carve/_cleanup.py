@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from scipy import ndimage
 
 from capture import Rig
 
@@ -39,6 +38,8 @@ def clean_occupancy(occupancy: np.ndarray, params: CarveParams) -> tuple[np.ndar
         ``removed_component_sizes`` (largest first, at most 20),
         ``holes_filled`` (cavities) and ``voxels_filled``.
     """
+    from scipy import ndimage
+
     occ = np.asarray(occupancy, dtype=bool)
     report = {
         "components": 0,

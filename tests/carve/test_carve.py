@@ -239,3 +239,12 @@ def test_pinhole_camera_with_skew(scene_tools):
         d = carve_dense(rig, sils, origin, 0.03, shape, params)
         assert d.sum() > 500
         np.testing.assert_array_equal(carve_octree(rig, sils, origin, 0.03, shape, params), d)
+
+
+@pytest.mark.parametrize("shape", [(1, 1, 1), (3, 17, 70), (40, 1, 33)])
+def test_octree_equals_dense_on_thin_and_odd_grids(mannequin_scene, shape):
+    rig, sils = mannequin_scene
+    origin = np.array([-0.1, 0.0, -0.5])
+    d = carve_dense(rig, sils, origin, 0.0251, shape)
+    np.testing.assert_array_equal(carve_octree(rig, sils, origin, 0.0251, shape), d)
+    assert shape == (1, 1, 1) or d.any()
