@@ -47,7 +47,7 @@ def plot_registration(path: str | os.PathLike, segmentation: Segmentation,
     if len(sel) > max_points:
         sel = np.sort(np.random.default_rng(0).choice(len(pts), max_points, replace=False))
     fig = plt.figure(figsize=(12, 6.5))
-    for k, (elev, azim, name) in enumerate(((10, -90, "front (-y)"), (10, 0, "side (+x)"))):
+    for k, (elev, azim, name) in enumerate(((10, -90, "seen from -y"), (10, 0, "seen from +x"))):
         ax = fig.add_subplot(1, 2, k + 1, projection="3d")
         cols = [_COLOURS[int(v) % len(_COLOURS)] for v in lab[sel]]
         ax.scatter(pts[sel, 0], pts[sel, 1], pts[sel, 2], c=cols, s=2, alpha=0.25, depthshade=False)
