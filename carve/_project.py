@@ -285,7 +285,8 @@ def cell_status(
     if np.isfinite(model.rho_max):
         xn, yn = Xf / Zf, Yf / Zf
         ok &= np.sqrt(xn * xn + yn * yn) + rn <= model.rho_max
-    r_px = model.lipschitz_px * rn + _PIXEL_SLACK
+    u, v = np.where(ok, u, 0.0), np.where(ok, v, 0.0)  # no NaN reaches the integer cast
+    r_px = np.where(ok, model.lipschitz_px * rn + _PIXEL_SLACK, 0.0)
     # Clip far-away bounds before the integer cast; the verdicts only need
     # the square's relation to [0, w-1] x [0, h-1].
     lo_u = np.floor(np.clip(u - r_px, -4.0, w + 4.0) + 0.5).astype(np.int64)
