@@ -89,7 +89,10 @@ def _box_of(A: np.ndarray, b: np.ndarray) -> tuple[str, np.ndarray | None, np.nd
 def bounds_or_reason(
     rig: Rig, masks: Mapping[str, np.ndarray], margin_m: float, params: CarveParams
 ) -> tuple[tuple[np.ndarray, np.ndarray] | None, str]:
-    """Like :func:`compute_bounds` on checked masks, but returns ``(None, reason)`` on failure."""
+    """Like :func:`compute_bounds` on checked masks, but returns ``(None, reason)`` on failure.
+
+    On success the second item is a note for the user, or ``""``.
+    """
     empty = empty_cameras(rig, masks)
     spare = params.tolerance - len(empty)
     if spare < 0:
@@ -108,12 +111,21 @@ def bounds_or_reason(
             skipped.append(cam.name)  # the subject may go on outside this image
             continue
         cones.append(_cone_halfspaces(cam, m))
+    note = ""
+    if len(cones) - spare < 2 and skipped:
+        # Too few cameras see the whole subject: bound with the clipped views
+        # too, and say that the volume may be cut where it leaves them.
+        cones += [_cone_halfspaces(rig[n], masks[n]) for n in skipped]
+        note = (
+            f"bounds use camera(s) {', '.join(skipped)} whose silhouette touches the image "
+            "border: the volume may be cut where the subject leaves their view "
+            "(give explicit bounds to avoid this)"
+        )
     size = len(cones) - spare
     hint = "; pass explicit bounds (bounds_m / --bounds)"
     if size < 2:
-        why = f" ({', '.join(skipped)} touch the image border)" if skipped else ""
         return None, (
-            f"only {len(cones)} camera(s) have a silhouette inside their image{why}, "
+            f"only {len(cones)} camera(s) have a non-empty silhouette, "
             f"which with tolerance {params.tolerance} cannot bound the volume{hint}"
         )
     if math.comb(len(cones), size) > _MAX_SUBSETS:
@@ -139,7 +151,7 @@ def bounds_or_reason(
         )
     lo = np.min(los, axis=0) - margin_m
     hi = np.max(his, axis=0) + margin_m
-    return (lo, hi), ""
+    return (lo, hi), note
 
 
 def compute_bounds(

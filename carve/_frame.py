@@ -132,8 +132,11 @@ def carve_frame(
     timings: dict[str, float] = {}
     masks = check_silhouettes(rig, silhouettes)
     empty = empty_cameras(rig, masks)
+    note = ""
     if bounds_m is None:
         bounds, reason = bounds_or_reason(rig, masks, params.margin_m, params)
+        if bounds is not None:
+            note = reason
         if bounds is None and len(empty) > params.tolerance:
             # a grid the size of what the other cameras see, for the record
             others = {n: m for n, m in masks.items() if n not in empty}
@@ -188,6 +191,8 @@ def carve_frame(
                 "no voxel centre projects into every silhouette: the grid is empty "
                 "(check the calibration, the masks and the bounds)"
             )
+    if note:
+        message = f"{message}; {note}"
     return CarveResult(
         grid, ok, message, MappingProxyType(iou), grid.volume_m3, n,
         MappingProxyType(report), MappingProxyType(timings), bounds, params,

@@ -248,3 +248,25 @@ def test_octree_equals_dense_on_thin_and_odd_grids(mannequin_scene, shape):
     d = carve_dense(rig, sils, origin, 0.0251, shape)
     np.testing.assert_array_equal(carve_octree(rig, sils, origin, 0.0251, shape), d)
     assert shape == (1, 1, 1) or d.any()
+
+
+def test_bounds_leave_out_cameras_whose_silhouette_is_clipped(scene_tools):
+    ell = [((0, 0, 0), (0.3, 0.2, 0.5))]
+    wide = scene_tools.ring_rig(3, radius=3.0, heights=(0.5,), f=120.0, size=(96, 72))
+    close = scene_tools.look_at("close", (0, -1.2, 0.0), (0, 0, 0), f=200.0, size=(96, 72))
+    rig = Rig((*wide.cameras, close))
+    sils = {c.name: scene_tools.ellipsoid_silhouette(c, ell) for c in rig}
+    assert sils["close"][0].any() and sils["close"][-1].any()  # clipped top and bottom
+    bounds = compute_bounds(rig, sils, 0.0)
+    alone = compute_bounds(wide, {n: sils[n] for n in wide.names}, 0.0)
+    np.testing.assert_allclose(bounds[0], alone[0])
+    np.testing.assert_allclose(bounds[1], alone[1])
+    # with "carve" the clipped view bounds the box too (outside its image is carved)
+    lo, hi = compute_bounds(rig, sils, 0.0, params=CarveParams(outside_image="carve"))
+    assert hi[2] - lo[2] < alone[1][2] - alone[0][2]
+    # when every view is clipped they are used anyway, and the message says so
+    near = Rig(tuple(scene_tools.look_at(f"n{i}", c, (0, 0, 0), f=200.0, size=(96, 72))
+                     for i, c in enumerate([(1.2, 0, 0), (0, 1.2, 0), (-1.2, 0, 0)])))
+    sils = {c.name: scene_tools.ellipsoid_silhouette(c, ell) for c in near}
+    res = carve_frame(near, sils, CarveParams(voxel_size_m=0.04))
+    assert res.ok and "touches the image border" in res.message
