@@ -9,6 +9,7 @@ the pelvis and moves the pelvis over ``position_m``. Heading 0 faces +y; heading
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -151,6 +152,7 @@ def _forward(subject: Subject, angles: Mapping[str, float], dims: dict | None = 
     return solids, joints, radius
 
 
+@functools.lru_cache(maxsize=64)
 def _rest_overlaps(subject: Subject) -> frozenset:
     """Pairs of solids of different parts that overlap where they join (limb roots).
 
@@ -165,7 +167,7 @@ def _rest_overlaps(subject: Subject) -> frozenset:
 
 def _overlapping_pairs(solids, tol_m: float) -> set:
     """{(name_a, name_b)} of solids of different parts penetrating by more than tol_m."""
-    verts = [s.mesh(n_around=12, n_cap=4)[0] for s in solids]
+    verts = [s.mesh(n_around=12, n_cap=4, n_len=8)[0] for s in solids]
     boxes = [s.bounds() for s in solids]
     pairs = set()
     for i, a in enumerate(solids):
@@ -301,26 +303,36 @@ class Body:
                 out[i : i + chunk, j] = s.sdf(blk)
         return out
 
+    def _boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        b = [s.bounds() for s in self.solids]
+        return np.array([x[0] for x in b]), np.array([x[1] for x in b])
+
     def inside(self, points_world: np.ndarray) -> np.ndarray:
         """(n,) bool: the point lies in at least one solid."""
         pts = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)
         out = np.zeros(pts.shape[0], dtype=bool)
-        for s in self.solids:
-            out |= s.inside(pts)
+        lo, hi = self._boxes()
+        for j, s in enumerate(self.solids):
+            idx = np.flatnonzero(~out & np.all(pts >= lo[j], axis=1) & np.all(pts <= hi[j], axis=1))
+            if idx.size:
+                out[idx] |= s.inside(pts[idx])
         return out
 
-    def label_points(self, points_world: np.ndarray) -> np.ndarray:
+    def label_points(self, points_world: np.ndarray, chunk: int = 100_000) -> np.ndarray:
         """Part id of each point: the solid holding it, else the nearest solid.
 
         Where solids overlap (at joints, or at a contact) the point goes to the
-        solid it lies deepest in; outside the body, to the solid with the
-        smallest signed distance. So 0 is never returned: carved voxels
-        outside the true body (phantom volume) get the part they are closest to.
+        solid it lies deepest in (smallest signed distance); outside the body,
+        to the solid with the smallest signed distance. So 0 is never
+        returned: carved voxels outside the true body (phantom volume) get the
+        part they are closest to.
 
         Parameters
         ----------
         points_world : (n, 3) float
             World metres.
+        chunk : int
+            Points handled at a time (memory).
 
         Returns
         -------
@@ -328,14 +340,57 @@ class Body:
             Ids of ``capture.PART_IDS`` (1..6).
         """
         pts = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)
-        if pts.shape[0] == 0:
-            return np.zeros(0, dtype=np.uint8)
-        d = self.sdf(pts)
-        # Deepest inside a solid, else nearest: rank the inside test first so
-        # that a solid holding the point always beats one that does not.
-        ins = np.stack([s.inside(pts) for s in self.solids], axis=1)
-        d = np.where(ins, np.minimum(d, -1e-12), np.maximum(d, 1e-12))
-        return self.part_ids[np.argmin(d, axis=1)]
+        out = np.empty(pts.shape[0], dtype=np.uint8)
+        for i in range(0, pts.shape[0], chunk):
+            out[i : i + chunk] = self.part_ids[self._nearest_solid(pts[i : i + chunk])]
+        return out
+
+    def _nearest_solid(self, pts: np.ndarray) -> np.ndarray:
+        """(n,) index of the solid of smallest signed distance, solids holding a point first."""
+        n, S = pts.shape[0], len(self.solids)
+        lo, hi = self._boxes()
+        best = np.full(n, np.inf)
+        arg = np.zeros(n, dtype=np.int64)
+        held = np.zeros(n, dtype=bool)
+        # Inside: only solids whose box holds the point can hold it.
+        for j, s in enumerate(self.solids):
+            idx = np.flatnonzero(np.all(pts >= lo[j], axis=1) & np.all(pts <= hi[j], axis=1))
+            if not idx.size:
+                continue
+            ins = s.inside(pts[idx])
+            idx = idx[ins]
+            if not idx.size:
+                continue
+            d = np.minimum(s.sdf(pts[idx]), -1e-12)
+            better = d < best[idx]
+            best[idx[better]], arg[idx[better]] = d[better], j
+            held[idx] = True
+        rest = np.flatnonzero(~held)
+        if not rest.size:
+            return arg
+        q = pts[rest]
+        # Outside: a solid lies within its box, so the distance to the box is a
+        # lower bound of the distance to the solid. Evaluate the solid of the
+        # nearest box first, then only solids whose box is nearer than the
+        # best distance found (with a margin for the ellipsoid estimate).
+        box_d = np.stack([np.linalg.norm(np.maximum(np.maximum(lo[j] - q, q - hi[j]), 0.0), axis=1)
+                          for j in range(S)], axis=1)
+        first = np.argmin(box_d, axis=1)
+        d_out = np.full(q.shape[0], np.inf)
+        a_out = first.copy()
+        for j in range(S):
+            idx = np.flatnonzero(first == j)
+            if idx.size:
+                d_out[idx] = self.solids[j].sdf(q[idx])
+        for j in range(S):
+            idx = np.flatnonzero((box_d[:, j] < 1.5 * d_out + 0.01) & (first != j))
+            if not idx.size:
+                continue
+            d = self.solids[j].sdf(q[idx])
+            better = d < d_out[idx]
+            d_out[idx[better]], a_out[idx[better]] = d[better], j
+        arg[rest] = a_out
+        return arg
 
     def penetration_m(self, solid_name: str, target: str) -> float:
         """How deep a solid's surface sinks into a target (solid or part), metres.
@@ -346,10 +401,10 @@ class Body:
         tgt = [t for t in self.solids if t.name == target or t.part == target]
         if not tgt:
             raise EigenbodyError(f"Body: no solid or part named {target!r}")
-        v, _ = s.mesh(n_around=48, n_cap=16)
+        v, _ = s.mesh(n_around=48, n_cap=16, n_len=24)
         depth = -float(_min_sdf(tgt, v).min())
         for t in tgt:
-            tv, _ = t.mesh(n_around=48, n_cap=16)
+            tv, _ = t.mesh(n_around=48, n_cap=16, n_len=24)
             depth = max(depth, -float(s.sdf(tv).min()))
         return depth
 

@@ -125,8 +125,12 @@ class RoundCone:
         hi = np.maximum(a + self.r_a_m, b + self.r_b_m)
         return lo, hi
 
-    def mesh(self, n_around: int = 24, n_cap: int = 6):
-        """(vertices (v, 3) float64, faces (f, 3) int64) with vertices on the surface."""
+    def mesh(self, n_around: int = 24, n_cap: int = 6, n_len: int = 1):
+        """(vertices (v, 3) float64, faces (f, 3) int64) with vertices on the surface.
+
+        ``n_len`` splits the straight (conical) part into that many rings
+        (1 is enough to render it; more give surface samples along it).
+        """
         a, b = np.asarray(self.a_world), np.asarray(self.b_world)
         r1, r2 = float(self.r_a_m), float(self.r_b_m)
         L = float(np.linalg.norm(b - a))
@@ -137,7 +141,9 @@ class RoundCone:
         phi_b = np.linspace(phi_t, np.pi, n_cap + 1)
         prof_a = np.stack([-r1 * np.cos(phi_a), r1 * np.sin(phi_a)], axis=1)
         prof_b = np.stack([L - r2 * np.cos(phi_b), r2 * np.sin(phi_b)], axis=1)
-        profile = np.vstack([prof_a, prof_b])
+        w = np.linspace(0.0, 1.0, max(int(n_len), 1) + 1)[1:-1, None]
+        prof_mid = (1 - w) * prof_a[-1] + w * prof_b[0]
+        profile = np.vstack([prof_a, prof_mid, prof_b])
         return _ring_mesh(profile, _frame_from_axis(axis), a, n_around)
 
     def to_dict(self) -> dict:
@@ -151,6 +157,30 @@ class RoundCone:
             "r_a_m": float(self.r_a_m),
             "r_b_m": float(self.r_b_m),
         }
+
+
+def _ellipsoid_outside_distance(q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Distance from (m, 3) points ``q >= 0`` outside the ellipsoid of semi-axes ``r`` to it.
+
+    The closest point is ``x_i = r_i^2 q_i / (t + r_i^2)`` with ``t`` the root
+    of ``F(t) = sum (r_i q_i / (t + r_i^2))^2 - 1``, convex and decreasing for
+    ``t >= 0``; Newton from ``t = 0`` (where ``F >= 0``) climbs to it monotonically.
+    """
+    r2 = r * r
+    t = np.zeros(q.shape[0])
+    active = np.arange(q.shape[0])
+    for _ in range(100):
+        w = t[active, None] + r2
+        a2 = (r * q[active] / w) ** 2
+        F = a2.sum(axis=1) - 1.0
+        dF = -2.0 * (a2 / w).sum(axis=1)
+        t[active] -= F / dF
+        keep = F > 1e-12
+        if not keep.any():
+            break
+        active = active[keep]
+    x = r2 * q / (t[:, None] + r2)
+    return np.linalg.norm(x - q, axis=1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,11 +216,12 @@ class Ellipsoid:
         return (p - np.asarray(self.center_world)) @ np.asarray(self.axes_world)
 
     def sdf(self, points_world: np.ndarray) -> np.ndarray:
-        """(n,) float64 signed distance estimate (metres, negative inside).
+        """(n,) float64 signed distance (metres, negative inside).
 
-        The sign is exact; the magnitude is the first-order estimate
-        ``k0 (k0 - 1) / k1`` (exact on the axes, within a few per cent near the
-        surface for the body's moderate aspect ratios).
+        Outside, the exact Euclidean distance to the surface (Newton's method
+        on the closest-point equation, converging monotonically from ``t = 0``);
+        inside, the first-order estimate ``k0 (k0 - 1) / k1`` (exact on the
+        axes). The sign is exact everywhere.
         """
         q = self._local(points_world)
         r = np.asarray(self.radii_m, dtype=np.float64)
@@ -198,6 +229,9 @@ class Ellipsoid:
         k1 = np.linalg.norm(q / (r * r), axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
             d = np.where(k1 > 1e-15, k0 * (k0 - 1.0) / k1, -float(r.min()))
+        out = np.flatnonzero(k0 > 1.0)
+        if out.size:
+            d[out] = _ellipsoid_outside_distance(np.abs(q[out]), r)
         return d
 
     def inside(self, points_world: np.ndarray) -> np.ndarray:
@@ -209,8 +243,12 @@ class Ellipsoid:
         c = np.asarray(self.center_world)
         return c - ext, c + ext
 
-    def mesh(self, n_around: int = 24, n_cap: int = 12):
-        """(vertices (v, 3) float64, faces (f, 3) int64) with vertices on the surface."""
+    def mesh(self, n_around: int = 24, n_cap: int = 12, n_len: int = 1):
+        """(vertices (v, 3) float64, faces (f, 3) int64) with vertices on the surface.
+
+        ``n_len`` is accepted for symmetry with :meth:`RoundCone.mesh` (unused).
+        """
+        del n_len
         phi = np.linspace(0.0, np.pi, n_cap + 1)
         profile = np.stack([-np.cos(phi), np.sin(phi)], axis=1)
         verts, faces = _ring_mesh(profile, np.eye(3), np.zeros(3), n_around)

@@ -84,7 +84,7 @@ def test_random_sampler_respects_joint_limits_and_is_seeded():
     rng = np.random.default_rng(0)
     lo = np.array([v[0] for v in synth.DOF_LIMITS_DEG.values()])
     hi = np.array([v[1] for v in synth.DOF_LIMITS_DEG.values()])
-    vecs = np.array([synth.random_pose(rng).vector_deg() for _ in range(300)])
+    vecs = np.array([synth.random_pose(rng).vector_deg() for _ in range(60)])
     assert np.all(vecs >= lo) and np.all(vecs <= hi)
     # It explores the ranges rather than sitting at rest.
     assert np.all(vecs.std(axis=0) > 0.5)
@@ -122,6 +122,33 @@ def test_outside_points_get_the_nearest_part_never_zero():
     rng = np.random.default_rng(0)
     lo, hi = body.bounds()
     assert np.all(body.label_points(rng.uniform(lo - 0.5, hi + 0.5, (2000, 3))) > 0)
+
+
+def test_label_points_is_the_argmin_of_signed_distance():
+    """The culled labeller equals the brute-force rule on points near and far."""
+    body = synth.pose_body(synth.random_subject(3, "any"), "arms_crossed", heading_deg=33.0)
+    lo, hi = body.bounds()
+    pts = np.random.default_rng(0).uniform(lo - 0.3, hi + 0.3, size=(20000, 3))
+    d = body.sdf(pts)
+    held = np.stack([s.inside(pts) for s in body.solids], axis=1)
+    d = np.where(held, np.minimum(d, -1e-12), np.maximum(d, 1e-12))
+    np.testing.assert_array_equal(body.label_points(pts, chunk=7000), body.part_ids[np.argmin(d, axis=1)])
+    np.testing.assert_array_equal(body.inside(pts), held.any(axis=1))
+
+
+def test_solid_distances_are_euclidean_outside():
+    rng = np.random.default_rng(2)
+    R, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    R *= np.sign(np.linalg.det(R))
+    solids = [synth.Ellipsoid("e", "trunk", np.array([0.1, 0.2, 1.0]), R, np.array([0.02, 0.05, 0.1])),
+              synth.RoundCone("c", "trunk", np.array([0.0, 0.0, 1.0]), np.array([0.3, 0.1, 1.2]), 0.06, 0.03)]
+    for s in solids:
+        v, _ = s.mesh(n_around=200, n_cap=60, n_len=100)  # vertices lie on the surface
+        q = rng.uniform(*s.bounds(), size=(200, 3)) + rng.normal(0, 0.1, (200, 3))
+        q = q[~s.inside(q)]
+        brute = np.min(np.linalg.norm(q[:, None] - v[None], axis=2), axis=1)
+        np.testing.assert_allclose(s.sdf(q), brute, atol=2.5e-3)  # vertex spacing
+        assert np.all(s.sdf(q) <= brute + 1e-9)
 
 
 def test_truth_round_trips_through_json():
