@@ -12,10 +12,12 @@ takes them unchanged; only the way voxels are cut into chains differs.
 ``geodesic``
     Level sets of the geodesic distance, as in Chu et al. 2003 (Isomap-style
     intrinsic distance) and Reeb-graph skeletonisation: nodes are binned by
-    geodesic distance from the highest node (usually the top of the head);
-    the connected pieces of each bin are linked to the
+    geodesic distance from the node nearest the centroid; the connected
+    pieces of each bin are linked to the
     pieces of the next bin they touch; maximal unbranched runs of pieces are
-    segments, with the geodesic distance as site value. Self-contact shortcuts
+    segments, with the geodesic distance as site value, except that the runs
+    that branch again (around the centre: the trunk) are joined into one.
+    Self-contact shortcuts
     the geodesic distance, which is the failure the paper's method addresses.
 """
 
@@ -59,6 +61,10 @@ class BaselineParams:
     min_segment_fraction : float
         Geodesic segments smaller than this fraction of the nodes are merged
         into the neighbouring segment they share most edges with.
+    min_segment_levels : int
+        ... and so are segments spanning fewer than this many levels (the
+        short pieces between two branchings that are one branching seen at
+        two levels, e.g. the two shoulders).
     """
 
     n_clusters: int = 6
@@ -66,6 +72,7 @@ class BaselineParams:
     seed: int = 0
     level_m: float = 0.04
     min_segment_fraction: float = 0.01
+    min_segment_levels: int = 3
 
 
 # ------------------------------------------------------------------ partitions
@@ -117,7 +124,7 @@ def _distance_graph(W: sp.spmatrix, points_world: np.ndarray) -> sp.csr_matrix:
 
 def geodesic_partition(W: sp.spmatrix, points_world: np.ndarray,
                        params: BaselineParams | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Chains from level sets of the geodesic distance from the top (Reeb graph).
+    """Chains from level sets of the geodesic distance from the centre (Reeb graph).
 
     Parameters
     ----------
@@ -131,15 +138,16 @@ def geodesic_partition(W: sp.spmatrix, points_world: np.ndarray,
     segment_id : (n,) int64
         Segment of each node (0..m-1).
     site_t : (n,) float64
-        Geodesic distance from the root (metres): increases along each chain.
+        Geodesic distance from the root (metres) along the limb chains; the
+        position along the principal axis on the core (trunk) chain.
     """
     p = params or BaselineParams()
     pts = np.asarray(points_world, np.float64)
     n = len(pts)
     D = _distance_graph(W, pts)
-    # the root is an extremity, the highest node (+z is up): for most poses the top of the
-    # head, so that the level sets branch at the shoulders and at the hips
-    root = int(np.argmax(pts[:, 2]))
+    # the root is the node nearest the centroid (inside the trunk for most poses): level
+    # sets grow up and down the trunk and branch at the shoulders and at the hips
+    root = int(np.argmin(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))
     g = dijkstra(D, directed=False, indices=root)
     g[~np.isfinite(g)] = np.nanmax(g[np.isfinite(g)]) if np.isfinite(g).any() else 0.0
     level = np.floor(g / p.level_m).astype(np.int64)
@@ -174,27 +182,50 @@ def geodesic_partition(W: sp.spmatrix, points_world: np.ndarray,
         else:
             chain[a] = next_id
             next_id += 1
+    # chains that branch further (have a child piece in another chain) are the core of
+    # the tree: around the root, that is the trunk. They become one chain, with site
+    # values along its principal axis; the leaf chains are the limbs and the head.
+    site_t = g.copy()
+    pc, pd = np.nonzero(sp.triu(R, k=1))
+    up = piece_level[pd] > piece_level[pc]
+    parent, child = np.where(up, pc, pd), np.where(up, pd, pc)
+    core = np.unique(chain[parent][chain[parent] != chain[child]])
+    if core.size:
+        chain[np.isin(chain, core)] = core[0]
+        m = chain[piece] == core[0]
+        site_t[m] = _principal_t(pts[m])
     seg = chain[piece]
-    seg = _merge_small(seg, D, max(2, int(p.min_segment_fraction * n)))
-    return seg, g
+    seg = _merge_small(seg, D, max(2, int(p.min_segment_fraction * n)), level, p.min_segment_levels)
+    return seg, site_t
 
 
-def _merge_small(seg: np.ndarray, D: sp.spmatrix, min_nodes: int) -> np.ndarray:
-    """Merge segments below ``min_nodes`` into the neighbour they share most edges with."""
+def _merge_small(seg: np.ndarray, D: sp.spmatrix, min_nodes: int, level: np.ndarray,
+                 min_levels: int) -> np.ndarray:
+    """Merge segments below ``min_nodes`` nodes or spanning fewer than ``min_levels``
+    levels into the neighbour they share most edges with (smallest first)."""
     seg = seg.copy()
     coo = sp.triu(D, k=1).tocoo()
     while True:
         ids, counts = np.unique(seg, return_counts=True)
-        small = ids[counts < min_nodes]
-        if small.size == 0 or ids.size <= 1:
+        if ids.size <= 1:
             break
-        s = small[np.argmin(counts[counts < min_nodes])]
-        a, b = seg[coo.row], seg[coo.col]
-        touching = np.r_[b[(a == s) & (b != s)], a[(b == s) & (a != s)]]
-        if touching.size == 0:
+        span = np.array([np.ptp(level[seg == i]) + 1 for i in ids])
+        small = (counts < min_nodes) | (span < min_levels)
+        if not small.any():
             break
-        vals, cnt = np.unique(touching, return_counts=True)
-        seg[seg == s] = vals[np.argmax(cnt)]
+        order = np.flatnonzero(small)[np.argsort(counts[small], kind="stable")]
+        merged = False
+        for k in order:
+            s = ids[k]
+            a, b = seg[coo.row], seg[coo.col]
+            touching = np.r_[b[(a == s) & (b != s)], a[(b == s) & (a != s)]]
+            if touching.size:
+                vals, cnt = np.unique(touching, return_counts=True)
+                seg[seg == s] = vals[np.argmax(cnt)]
+                merged = True
+                break
+        if not merged:
+            break
     _, seg = np.unique(seg, return_inverse=True)
     return seg.astype(np.int64)
 

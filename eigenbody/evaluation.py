@@ -278,11 +278,18 @@ def _mean(rows, key) -> float:
     return float(np.mean(v)) if v else float("nan")
 
 
+def _median(rows, key) -> float:
+    v = [float(r[key]) for r in rows if key in r and r[key] is not None]
+    v = [x for x in v if np.isfinite(x)]
+    return float(np.median(v)) if v else float("nan")
+
+
 def class_table(rows: Sequence[Mapping], methods: Sequence[str]) -> list[dict]:
     """Aggregate per (method, pose class) plus ``all``.
 
     Label accuracy is the mean over cases; registration-correct the fraction
-    of cases; joint median and p90 over every joint of every case of the class.
+    of cases; joint median and p90 over every joint of every case of the class;
+    curve distance the median over cases (one wild curve would swamp a mean).
     """
     out = []
     classes = [c for c in POSE_CLASSES if any(r.get("pose_class") == c for r in rows)]
@@ -308,7 +315,7 @@ def class_table(rows: Sequence[Mapping], methods: Sequence[str]) -> list[dict]:
                     sum(int(r.get("joints_missing", 0) or 0) for r in sel)
                     / max(1, sum(int(r.get("joints_missing", 0) or 0) + len(r.get("joint_errors_mm", []))
                                  for r in sel))),
-                "curve_mm_mirror": _mean(sel, "curve_mm_mirror"),
+                "curve_mm_mirror": _median(sel, "curve_mm_mirror"),
                 "mean_iou_mirror": _mean(sel, "mean_iou_mirror"),
             })
     return out

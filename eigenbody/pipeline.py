@@ -301,9 +301,10 @@ def write_frame_outputs(result: FrameResult, rig: Rig, frame: Frame, out_dir: Pa
         (out_dir / "registration.txt").write_text(register.format_report(reg) + "\n")
     if p.pictures and grid is not None and grid.count > 0:
         skel = reg.skeleton_world if (reg is not None and result.ok) else None
+        fwd = report.forward_from_joints(reg.joints_world) if skel is not None else None
         report.plot_labelled_voxels(result.points_world, result.labels, out_dir / "labels.png",
                                     title=title, voxel_size_m=grid.voxel_size_m,
-                                    skeleton_world=skel)
+                                    skeleton_world=skel, forward_world=fwd)
         if skel is not None:
             truth_j = None
             if frame.truth:

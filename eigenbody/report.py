@@ -16,6 +16,7 @@ from capture import PART_IDS, PARTS
 
 __all__ = [
     "PART_COLORS",
+    "forward_from_joints",
     "label_colors",
     "plot_labelled_voxels",
     "plot_skeleton_overlay",
@@ -46,6 +47,22 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def forward_from_joints(joints_world: Mapping[str, np.ndarray]) -> np.ndarray | None:
+    """The subject's horizontal forward direction from its hips (or shoulders), or None.
+
+    With +z up and the subject's left at ``left - right``, forward is
+    ``left x up`` (facing +y, the left hand is towards -x).
+    """
+    for a, b in (("left_hip", "right_hip"), ("left_shoulder", "right_shoulder")):
+        if a in joints_world and b in joints_world:
+            left = np.asarray(joints_world[a], float) - np.asarray(joints_world[b], float)
+            fwd = np.cross(left, [0.0, 0.0, 1.0])
+            n = np.linalg.norm(fwd[:2])
+            if n > 1e-6:
+                return np.array([fwd[0] / n, fwd[1] / n, 0.0])
+    return None
 
 
 def label_colors(labels: np.ndarray) -> np.ndarray:
