@@ -206,7 +206,22 @@ def _target_solids(target: str, solids, joints, radius):
 
 
 def _fit_contacts(subject: Subject, pose: Pose) -> tuple[dict[str, float], float]:
-    """Refine the contact angles; returns (angles, worst residual in metres)."""
+    """Refine the contact angles; returns (angles, worst residual in metres).
+
+    Memoised on the subject and the pose's content (fits are deterministic).
+    """
+    angles, worst = _fit_contacts_cached(subject, pose.name, tuple(sorted(pose.angles_deg.items())),
+                                         pose.contacts)
+    return dict(angles), worst
+
+
+@functools.lru_cache(maxsize=256)
+def _fit_contacts_cached(subject: Subject, name: str, angle_items: tuple, contacts: tuple):
+    angles, worst = _fit_contacts_uncached(subject, Pose(name, dict(angle_items), contacts))
+    return tuple(angles.items()), worst
+
+
+def _fit_contacts_uncached(subject: Subject, pose: Pose) -> tuple[dict[str, float], float]:
     from scipy.optimize import least_squares
 
     dims = dimensions(subject)
@@ -391,6 +406,24 @@ class Body:
             d_out[idx[better]], a_out[idx[better]] = d[better], j
         arg[rest] = a_out
         return arg
+
+    def to_trimesh(self, n_around: int = 32):
+        """The body as one ``trimesh.Trimesh`` (solids concatenated, overlapping), world metres.
+
+        Face colours are :data:`synth.PART_COLORS_RGB` of each solid's part;
+        export it with ``mesh.export("body.ply")``.
+        """
+        import trimesh
+
+        from ._render import PART_COLORS_RGB
+
+        meshes = []
+        for s in self.solids:
+            v, f = s.mesh(n_around=n_around, n_cap=max(4, n_around // 4))
+            m = trimesh.Trimesh(v, f, process=False)
+            m.visual.face_colors = np.append(PART_COLORS_RGB[s.part_id], 255)
+            meshes.append(m)
+        return trimesh.util.concatenate(meshes)
 
     def penetration_m(self, solid_name: str, target: str) -> float:
         """How deep a solid's surface sinks into a target (solid or part), metres.

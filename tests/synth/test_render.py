@@ -209,6 +209,22 @@ def test_sequences_move_smoothly_and_keep_truth():
     assert walk.metadata["synth"]["poses"][0] == "walk"
 
 
+def test_shaded_images_and_trimesh_export(tmp_path):
+    rig = synth.ring_rig(2, 80, 60)
+    cap = synth.synthesize("wave", rig=rig, images=True, label_arrays=False)
+    f = cap.frame(0)
+    for n in rig.names:
+        img = f.images[n]
+        assert img.shape == (60, 80, 3) and img.dtype == np.uint8
+        assert np.all(img[~f.silhouettes[n]] == 255)  # white background
+        assert (img[f.silhouettes[n]] < 250).any(axis=-1).mean() > 0.9
+    assert "truth" not in f.truth.get("arrays", {})
+    mesh = synth.pose_body(synth.default_subject(), "wave").to_trimesh()
+    assert mesh.faces.shape[0] > 1000
+    mesh.export(tmp_path / "body.ply")
+    assert (tmp_path / "body.ply").stat().st_size > 1000
+
+
 def test_capture_truth_holds_label_images_matching_silhouettes():
     rig = synth.ring_rig(2, 80, 60)
     cap = synth.synthesize("hands_clasped", subject=3, rig=rig, perturb=1.0, seed=5)
