@@ -16,7 +16,17 @@ from ._capture import (
     write_capture,
 )
 from ._errors import EigenbodyError
+from ._imagefolder import DATASET_RECIPES, detect_recipe, open_image_folder, parse_frames
 from ._parts import JOINTS, MIRROR_JOINT, MIRROR_PART, PART_IDS, PARTS, UNASSIGNED
+from ._silhouette import (
+    SILHOUETTE_METHODS,
+    SilhouetteParams,
+    clean_mask,
+    extract_silhouettes,
+    mask_from_image,
+    median_background,
+)
+from .formats import Calibration, read_calibration
 
 __all__ = [
     "EigenbodyError",
@@ -39,4 +49,16 @@ __all__ = [
     "JOINTS",
     "MIRROR_PART",
     "MIRROR_JOINT",
+    "SILHOUETTE_METHODS",
+    "SilhouetteParams",
+    "extract_silhouettes",
+    "clean_mask",
+    "mask_from_image",
+    "median_background",
+    "DATASET_RECIPES",
+    "detect_recipe",
+    "open_image_folder",
+    "parse_frames",
+    "Calibration",
+    "read_calibration",
 ]
