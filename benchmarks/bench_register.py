@@ -61,7 +61,8 @@ def main(argv=None) -> None:
             tl = lab[tuple(seg.node_index.T)].astype(np.int64)
             reg, t_reg = _time(lambda seg=seg: register.register(seg), a.repeats)
             base, t_base = _time(lambda seg=seg: register.register(seg, params=brute), 1)
-            owners = [int(np.argmax(np.bincount(tl[s.nodes], minlength=7))) for s in seg.segments]
+            used = reg.info.get("split_segmentation", seg)  # chains cut at T-junctions
+            owners = [int(np.argmax(np.bincount(tl[s.nodes], minlength=7))) for s in used.segments]
             parts_ok = reg.ok and all(
                 {PARTS[owners[s] - 1] for s in t["segments"]} == {name}
                 for name, t in reg.best.terms["parts"].items()) and not reg.missing_parts

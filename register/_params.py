@@ -63,6 +63,23 @@ class RegisterParams:
     max_merge_pieces: int = 3
     """Most segments merged into one chain."""
 
+    max_splits: int = 2
+    """Most chains cut at a T-junction before registering (0 turns cutting off):
+    where another segment's end meets the middle of a chain (a leg that
+    segmentation grew into the trunk), the chain is cut there; the two pieces
+    are joined by a strong connection, so the uncut chain stays a candidate."""
+
+    split_scale: float = 1.5
+    """... an end meets a chain when it lies within this times the sum of the two
+    mean thicknesses of an interior point of the chain's curve ..."""
+
+    split_min_end_ratio: float = 0.08
+    """... at least this times the segmentation's extent (and 3 thicknesses) from
+    both ends of the chain."""
+
+    split_join_probability: float = 0.95
+    """Connection probability between the two pieces of a cut chain."""
+
     max_candidates: int = 2000
     """Stop enumerating after this many complete candidates (the report says so)."""
 
@@ -109,14 +126,15 @@ class RegisterParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name == "max_merge_pieces" or f.name == "max_candidates":
-                if not isinstance(v, int) or v < 1:
-                    raise EigenbodyError(f"RegisterParams.{f.name}: expected an integer >= 1, found {v!r}")
+            if f.name in ("max_merge_pieces", "max_candidates", "max_splits"):
+                if not isinstance(v, int) or v < (0 if f.name == "max_splits" else 1):
+                    raise EigenbodyError(f"RegisterParams.{f.name}: expected a positive integer, "
+                                         f"found {v!r}")
                 continue
             if not isinstance(v, (int, float)) or not v >= 0:
                 raise EigenbodyError(f"RegisterParams.{f.name}: expected a number >= 0, found {v!r}")
         for name in ("min_connection_probability", "missing_part_probability", "contact_floor",
-                     "break_floor", "merge_min_probability"):
+                     "break_floor", "merge_min_probability", "split_join_probability"):
             if getattr(self, name) > 1:
                 raise EigenbodyError(f"RegisterParams.{name}: expected a probability in [0, 1], "
                                      f"found {getattr(self, name)!r}")

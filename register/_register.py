@@ -44,6 +44,7 @@ from ._model import BodyModel, default_body_model
 from ._params import RegisterParams
 from ._records import Candidate, Registration
 from ._sides import decide_sides
+from ._split import split_t_junctions
 
 __all__ = ["register"]
 
@@ -347,6 +348,10 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     if not seg.segments:
         return _fail(seg, model, "segmentation has no segments, nothing to register", info)
 
+    seg, split_origin, split_notes = split_t_junctions(seg, params)
+    info["split_from"] = split_origin
+    if split_notes:
+        info["split_segmentation"] = seg
     conn, n_geo = connection_table(seg, params.geometric_link_probability,
                                    params.geometric_link_scale, params.min_connection_probability)
     info["geometric_links"] = n_geo
@@ -389,6 +394,9 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     msg = [f"registered {len(best.assignment)}/{len(model.parts)} parts of {model.name!r} from "
            f"{len(seg.segments)} segments; P = {best.probability:.3g} (best of {len(cands)}"
            f"{', search truncated' if state['truncated'] else ''})"]
+    if split_notes:
+        msg.append("chains cut at T-junctions (segment ids below refer to "
+                   "info['split_segmentation']): " + "; ".join(split_notes))
     if missing:
         msg.append(f"missing parts: {', '.join(missing)} (low-probability registration)")
     if merged:

@@ -22,7 +22,8 @@ def _rotated(chains, deg, shift=(0.0, 0.0, 0.0)):
 
 def _part_of_pieces(reg, pieces):
     """part name -> set of truth chain indices of its segments."""
-    return {name: {pieces[s][0] for s in t["segments"]} for name, t in reg.best.terms["parts"].items()}
+    orig = reg.info["split_from"]
+    return {name: {pieces[orig[s]][0] for s in t["segments"]} for name, t in reg.best.terms["parts"].items()}
 
 
 @pytest.mark.parametrize("pose", ["T", "A"])

@@ -50,11 +50,14 @@ def test_open_pose_through_segment(pose):
     tl = lab[tuple(seg.node_index.T)].astype(np.int64)
     reg = register.register(seg)
     assert reg.ok or not seg.ok
-    good, owners, summary = _segment_quality(seg, tl, 6)
+    used = reg.info.get("split_segmentation", seg)  # register may cut chains at T-junctions
+    good, owners, summary = _segment_quality(used, tl, 6)
     if not good:
-        pytest.skip(f"segment returned {len(seg.segments)} chains, not one pure chain per part: "
+        pytest.skip(f"segment returned {len(seg.segments)} chains ({len(used.segments)} after "
+                    "cutting at T-junctions), not at most one pure chain per part: "
                     f"{summary}")
-    got = {name: {PARTS[owners[s] - 1] for s in t["segments"]} for name, t in reg.best.terms["parts"].items()}
+    got = {name: {PARTS[owners[s] - 1] for s in t["segments"]}
+           for name, t in reg.best.terms["parts"].items()}
     found = {PARTS[o - 1] for o in owners}
     assert got == {name: {name} for name in found}, reg.message
     assert set(reg.missing_parts) == set(PARTS) - found, reg.message
@@ -85,12 +88,14 @@ def test_quadruped_through_segment():
     tl = truth[tuple(seg.node_index.T)].astype(np.int64)
     model = register.load_body_model("quadruped")
     reg = register.register(seg, model)
-    good, owners, summary = _segment_quality(seg, tl, 7)
+    used = reg.info.get("split_segmentation", seg)
+    good, owners, summary = _segment_quality(used, tl, 7)
     if not good:
         pytest.skip(f"segment returned {len(seg.segments)} chains on the quadruped, not one pure "
                     f"chain per part: {summary}")
     names = [p.name for p in model.parts]
-    got = {name: {names[owners[s] - 1] for s in t["segments"]} for name, t in reg.best.terms["parts"].items()}
+    got = {name: {names[owners[s] - 1] for s in t["segments"]}
+           for name, t in reg.best.terms["parts"].items()}
     found = {names[o - 1] for o in owners}
     assert got == {name: {name} for name in found}, reg.message
     assert set(reg.missing_parts) == set(names) - found, reg.message

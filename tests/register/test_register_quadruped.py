@@ -21,7 +21,8 @@ def test_quadruped_hand_built(make_seg, quadruped, heading):
     model = register.load_body_model("quadruped")
     reg = register.register(seg, model)
     assert reg.ok, reg.message
-    got = {name: {pieces[s][0] for s in t["segments"]} for name, t in reg.best.terms["parts"].items()}
+    orig = reg.info["split_from"]
+    got = {name: {pieces[orig[s]][0] for s in t["segments"]} for name, t in reg.best.terms["parts"].items()}
     assert got == {name: {i} for i, name in enumerate(QUAD_PARTS)}, reg.message
     assert reg.left_right_confident, reg.message
     ids = np.array([model.part(n).label_id for n in QUAD_PARTS])

@@ -19,7 +19,9 @@ HEADINGS = (0.0, 130.0, 255.0)
 
 
 def _check_parts(reg, pieces):
-    got = {name: {PARTS[pieces[s] - 1] for s in t["segments"]} for name, t in reg.best.terms["parts"].items()}
+    orig = reg.info["split_from"]
+    got = {name: {PARTS[pieces[orig[s]] - 1] for s in t["segments"]}
+           for name, t in reg.best.terms["parts"].items()}
     return got == {name: {name} for name in PARTS}, got
 
 

@@ -1,0 +1,157 @@
+"""Cutting chains at T-junctions (a limb that segmentation grew into the trunk).
+
+Segmentation sometimes grows one spline through a junction: the trunk chain
+continues down one leg, and the other leg's chain ends beside the middle of
+it. Before registering, such a chain is cut in two at the point nearest that
+end. The two pieces are joined end to end by a strong connection, so the
+merge step still offers the uncut chain: the registration chooses.
+
+A cut is made where the end of another segment lies within ``split_scale *
+(thickness_a + thickness_b)`` of an interior point of a chain's curve, at
+least ``split_min_end_ratio * stature_guess`` (and 3 thicknesses) from both of
+its ends, where ``stature_guess`` is the segmentation's extent. An end that the end graph already joins to one of the chain's ends (p >=
+``merge_min_probability``) is an ordinary junction and cuts nothing. At most
+``max_splits`` cuts are made, the closest first.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from segment import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
+
+from ._params import RegisterParams
+
+__all__ = ["split_t_junctions"]
+
+
+def _cumlen(c):
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c, axis=0), axis=1))])
+
+
+def _cut(seg: Segmentation, s: Segment, arc_m: float, new_id: int):
+    """Two Segment records from ``s`` cut at arc length ``arc_m`` (ids s.segment_id, new_id)."""
+    c = np.asarray(s.curve_world, np.float64)
+    ct = np.asarray(s.curve_t, np.float64)
+    L = _cumlen(c)
+    t_cut = float(np.interp(arc_m, L, ct))
+    p_cut = np.array([np.interp(arc_m, L, c[:, k]) for k in range(3)])
+    th = np.asarray(s.thickness_m, np.float64)
+    th_cut = float(np.interp(arc_m, L, th)) if len(th) == len(c) else float(s.mean_thickness_m)
+    nodes = np.asarray(s.nodes, np.int64)
+    site = np.asarray(s.site_t, np.float64)
+    emb = np.asarray(seg.embedding, np.float64)
+    out = []
+    for k, keep in enumerate((L < arc_m, L > arc_m)):
+        if k == 0:
+            curve = np.concatenate([c[keep], p_cut[None]])
+            cts = np.concatenate([ct[keep], [t_cut]])
+            ths = np.concatenate([th[keep], [th_cut]]) if len(th) == len(c) else np.full(len(curve), th_cut)
+            m = site <= t_cut
+        else:
+            curve = np.concatenate([p_cut[None], c[keep]])
+            cts = np.concatenate([[t_cut], ct[keep]])
+            ths = np.concatenate([[th_cut], th[keep]]) if len(th) == len(c) else np.full(len(curve), th_cut)
+            m = site > t_cut
+        n = nodes[m]
+        near_cut = n[np.argsort(np.abs(site[m] - t_cut))[: max(1, min(20, len(n)))]] if len(n) else n
+        e_cut = emb[near_cut].mean(axis=0) if len(near_cut) else np.zeros(emb.shape[1])
+        ends_eig = np.asarray(s.ends_eig, np.float64)
+        ends_eig = np.stack([ends_eig[0], e_cut]) if k == 0 else np.stack([e_cut, ends_eig[1]])
+        out.append(Segment(
+            segment_id=s.segment_id if k == 0 else new_id, seg_type=s.seg_type, nodes=n,
+            site_t=site[m], curve_world=curve, curve_t=cts,
+            length_m=float(_cumlen(curve)[-1]), thickness_m=ths,
+            mean_thickness_m=float(np.mean(ths)), ends_world=np.stack([curve[0], curve[-1]]),
+            ends_eig=ends_eig,
+        ))
+    return out
+
+
+def split_t_junctions(seg: Segmentation, params: RegisterParams):
+    """Return (segmentation with cut chains, origin segment id per segment, notes).
+
+    Segment ids of the result: the originals keep theirs (a cut segment keeps
+    its id for the piece at its end 0); second pieces are appended.
+    """
+    n = len(seg.segments)
+    origin = list(range(n))
+    if params.max_splits <= 0 or n < 2:
+        return seg, origin, []
+    pts = np.asarray(seg.points_world, np.float64)
+    extent = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
+    joined = {}
+    for c in seg.end_graph.connections:
+        for x, y in ((c.a, c.b), (c.b, c.a)):
+            joined[(x, y.segment_id)] = max(joined.get((x, y.segment_id), 0.0), c.probability)
+    cands = []
+    for s in seg.segments:
+        c = np.asarray(s.curve_world, np.float64)
+        L = _cumlen(c)
+        if len(c) < 3 or L[-1] <= 0:
+            continue
+        margin = max(params.split_min_end_ratio * extent, 3.0 * float(s.mean_thickness_m))
+        interior = (L > margin) & (L < L[-1] - margin)
+        if not interior.any():
+            continue
+        for o in seg.segments:
+            if o.segment_id == s.segment_id:
+                continue
+            for e in (0, 1):
+                if joined.get((ChainEnd(o.segment_id, e), s.segment_id), 0.0) >= params.merge_min_probability:
+                    continue  # already joined to one of the chain's ends: an ordinary junction
+                q = np.asarray(o.ends_world[e], np.float64)
+                d = np.linalg.norm(c - q, axis=1)
+                d[~interior] = np.inf
+                i = int(np.argmin(d))
+                lim = params.split_scale * (float(s.mean_thickness_m) + float(o.mean_thickness_m))
+                if d[i] <= lim:
+                    cands.append((float(d[i]), s.segment_id, float(L[i]), ChainEnd(o.segment_id, e)))
+    if not cands:
+        return seg, origin, []
+    cands.sort(key=lambda x: x[0])
+    segs = list(seg.segments)
+    conns = list(seg.end_graph.connections)
+    breakable = list(seg.end_graph.breakable) + [False] * max(0, n - len(seg.end_graph.breakable))
+    done: set[int] = set()
+    notes = []
+    for d, sid, arc, other in cands:
+        if len(done) >= params.max_splits:
+            break
+        if sid in done or other.segment_id in done:
+            continue
+        new_id = len(segs)
+        a, b = _cut(seg, segs[sid], arc, new_id)
+        if len(a.nodes) == 0 or len(b.nodes) == 0:
+            continue
+        # connections at the old end 1 now belong to piece b's end 1
+        moved = []
+        for c in conns:
+            ea = ChainEnd(new_id, 1) if c.a == ChainEnd(sid, 1) else c.a
+            eb = ChainEnd(new_id, 1) if c.b == ChainEnd(sid, 1) else c.b
+            moved.append(EndConnection(ea, eb, c.probability, c.distance_world_m, c.distance_eig))
+        conns = moved
+        conns.append(EndConnection(ChainEnd(sid, 1), ChainEnd(new_id, 0), params.split_join_probability,
+                                   0.0, 0.0))
+        segs[sid] = a
+        segs.append(b)
+        origin.append(origin[sid])
+        breakable.append(breakable[sid])
+        done.update({sid, other.segment_id})
+        notes.append(f"segment {sid} cut at {arc:.2f} m of its length, where segment "
+                     f"{other.segment_id}'s end {other.end} meets it ({d:.3f} m): pieces {sid}, {new_id}")
+    out = Segmentation(
+        ok=seg.ok, message=seg.message, node_index=seg.node_index, points_world=seg.points_world,
+        embedding=seg.embedding, eigenvalues=seg.eigenvalues,
+        segment_id=_relabel(seg, segs), site_t=seg.site_t, segments=tuple(segs),
+        end_graph=EndGraph(tuple(conns), tuple(breakable)), dropped_components=seg.dropped_components,
+        info=dict(seg.info),
+    )
+    return out, origin, notes
+
+
+def _relabel(seg: Segmentation, segs) -> np.ndarray:
+    sid = np.array(seg.segment_id, np.int64, copy=True)
+    for s in segs:
+        sid[np.asarray(s.nodes, np.int64)] = s.segment_id
+    return sid
