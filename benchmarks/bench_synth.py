@@ -11,7 +11,8 @@
 - ``synth.render`` with lens distortion (2x supersampled virtual view + remap);
 - ``synthesize``: a whole frame (posing, rendering, truth).
 
-Prints the median of ``--repeats`` runs (after one warm-up).
+Prints the median and the best of ``--repeats`` runs (after one warm-up); on a
+shared machine the best is the steadier figure.
 
     PYOPENGL_PLATFORM=osmesa python benchmarks/bench_synth.py [--repeats 5] [--sizes 640x480 1280x960]
 """
@@ -30,14 +31,15 @@ import numpy as np
 import synth
 
 
-def _median_s(fn, repeats: int) -> float:
+def _times_s(fn, repeats: int) -> tuple[float, float]:
+    """(median, best) seconds over ``repeats`` calls after one warm-up call."""
     fn()  # warm-up (renderer creation, shader compilation, map caches)
     times = []
     for _ in range(repeats):
         t = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    return statistics.median(times), min(times)
 
 
 def baseline_render(body, rig):
@@ -71,7 +73,8 @@ def main(argv=None) -> int:
     body = synth.pose_body(synth.default_subject(), "walk")
     print(f"synth render benchmark: {args.cameras} cameras, pose 'walk', median of {args.repeats} "
           f"(after a warm-up), PYOPENGL_PLATFORM={os.environ['PYOPENGL_PLATFORM']}")
-    print(f"{'size':>10s}  {'method':<34s} {'ms/frame':>9s} {'ms/view':>8s} {'vs baseline':>11s}")
+    print(f"{'size':>10s}  {'method':<34s} {'ms/frame':>9s} {'ms/view':>8s} {'best ms/view':>12s} "
+          f"{'vs baseline':>11s}")
     for size in args.sizes:
         w, h = (int(v) for v in size.lower().split("x"))
         rig = synth.ring_rig(args.cameras, w, h)
@@ -89,16 +92,25 @@ def main(argv=None) -> int:
         ]
         base = None
         for name, fn in rows:
-            t = _median_s(fn, args.repeats)
+            t, best = _times_s(fn, args.repeats)
             base = base or t
             print(f"{size:>10s}  {name:<34s} {1e3 * t:9.1f} {1e3 * t / args.cameras:8.1f} "
-                  f"{base / t:10.2f}x")
+                  f"{1e3 * best / args.cameras:12.1f} {base / t:10.2f}x")
         print(f"{size:>10s}  (silhouettes of baseline and synth.render agree on {100 * agree:.3f} % of pixels)")
+    from synth._body import _fit_contacts_cached
+
+    def fit():
+        _fit_contacts_cached.cache_clear()  # time the fit itself, not the memo
+        return synth.pose_body(synth.default_subject(), "hands_on_hips")
+
+    near = body.bounds()
+    pts = np.random.default_rng(0).uniform(near[0] - 0.05, near[1] + 0.05, (100_000, 3))
     for name, fn in (("pose_body, open pose", lambda: synth.pose_body(synth.default_subject(), "walk")),
-                     ("pose_body, contact pose (fit)",
-                      lambda: synth.pose_body(synth.default_subject(), "hands_on_hips")),
-                     ("voxelize_body at 1 cm", lambda: synth.voxelize_body(body, 0.01))):
-        print(f"{'':>10s}  {name:<34s} {1e3 * _median_s(fn, args.repeats):9.1f} ms")
+                     ("pose_body, contact pose (fit)", fit),
+                     ("voxelize_body at 1 cm", lambda: synth.voxelize_body(body, 0.01)),
+                     ("label_points, 100k points in box", lambda: body.label_points(pts))):
+        t, best = _times_s(fn, args.repeats)
+        print(f"{'':>10s}  {name:<34s} {1e3 * t:9.1f} ms (best {1e3 * best:.1f} ms)")
     return 0
 
 

@@ -73,8 +73,9 @@ class Noise:
 
     @property
     def is_clean(self) -> bool:
-        return self == Noise(drop_mode=self.drop_mode, hole_radius_px=self.hole_radius_px,
-                             corrupt_shift_px=self.corrupt_shift_px)
+        """True when nothing is done to the silhouettes."""
+        return not (self.erode_px or self.dilate_px or self.holes or self.speckle
+                    or self.corrupt or self.drop)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -182,7 +182,7 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
             body = pose_body(subj, poses[i], position_m, heading_deg)
             bodies = {key: body}  # consecutive identical poses reuse the body
         sil, lab = render(body, out_rig, labels=True)
-        if not noise.is_clean or dropped or corrupted:
+        if not noise.is_clean:
             frng = np.random.default_rng([seed, i])
             sil = {n: apply_noise(m, noise, frng, corrupted=n in corrupted,
                                   dropped=n in dropped and noise.drop_mode == "empty")
