@@ -61,12 +61,19 @@ class PipelineParams:
         Write a surface mesh (PLY) of the carved volume per frame.
     overlay_cameras : int
         Number of camera views the skeleton is drawn on, per frame.
+    clean_silhouettes : bool
+        Clean the capture's masks before carving with capture.clean_mask and
+        the [silhouette] section's clean-up fields (open_px, close_px,
+        dilate_px, erode_px, keep_largest, min_component_px, fill_holes). The
+        section's extraction fields (method, thresholds, background) are used
+        where silhouettes are made from images (eigenbody import).
     """
 
     model: str = "human"
     pictures: bool = True
     mesh: bool = True
     overlay_cameras: int = 2
+    clean_silhouettes: bool = False
 
 
 # section name -> (module, class name). Imported lazily so that the stages'

@@ -149,8 +149,14 @@ def run_frame(rig: Rig, frame: Frame, config: Config | None = None, model=None) 
     if model is None:
         model = load_model(config["pipeline"].model)
     timings: dict[str, float] = {}
-    # masks in a capture folder are final: SilhouetteParams apply where they are made (import)
     sil = dict(frame.silhouettes)
+    if config["pipeline"].clean_silhouettes:
+        import capture
+
+        t0 = time.perf_counter()
+        sp = config["silhouette"] if "silhouette" in config else capture.SilhouetteParams()
+        sil = {name: capture.clean_mask(m, sp) for name, m in sil.items()}
+        timings["silhouettes"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     cres = carve.carve_frame(rig, sil, config["carve"])
@@ -321,7 +327,8 @@ def write_frame_outputs(result: FrameResult, rig: Rig, frame: Frame, out_dir: Pa
             )
         if seg is not None and seg.n_nodes > 0:
             # subsampled: a scatter matrix of every voxel takes seconds to draw
-            segment.plot_eigenspace(seg, out_dir / "eigenspace.png", max_points=4000)
+            segment.plot_eigenspace(seg, out_dir / "eigenspace.png", max_points=4000,
+                                    dims=range(min(4, seg.embedding.shape[1])))
             segment.plot_segments_3d(seg, out_dir / "segments.png", max_points=8000)
     summary = frame_summary(result, score)
     summary["timings_s"]["outputs"] = time.perf_counter() - t0
