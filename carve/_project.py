@@ -270,37 +270,46 @@ def cell_status(
     silhouette pixels are counted with the summed-area table.
     """
     w, h = cam.width, cam.height
-    status = np.zeros(X.shape, dtype=np.int8)
-    behind = Z + radius_m < -1e-9
-    status[behind] = UNSEEN
     front = Z - radius_m > _MIN_DEPTH_M
-    if not front.any():
-        return status
-    idx = np.flatnonzero(front)
-    Xf, Yf, Zf = X[idx], Y[idx], Z[idx]
-    norm_c = np.sqrt(Xf * Xf + Yf * Yf + Zf * Zf)
-    rn = radius_m * norm_c / (Zf * (Zf - radius_m))
-    u, v = _pixels(cam, Xf, Yf, Zf, model.distorted)
-    ok = np.isfinite(u) & np.isfinite(v)
-    if np.isfinite(model.rho_max):
-        xn, yn = Xf / Zf, Yf / Zf
-        ok &= np.sqrt(xn * xn + yn * yn) + rn <= model.rho_max
-    u, v = np.where(ok, u, 0.0), np.where(ok, v, 0.0)  # no NaN reaches the integer cast
-    r_px = np.where(ok, model.lipschitz_px * rn + _PIXEL_SLACK, 0.0)
-    # Clip far-away bounds before the integer cast; the verdicts only need
-    # the square's relation to [0, w-1] x [0, h-1].
-    lo_u = np.floor(np.clip(u - r_px, -4.0, w + 4.0) + 0.5).astype(np.int64)
-    hi_u = np.floor(np.clip(u + r_px, -4.0, w + 4.0) + 0.5).astype(np.int64)
-    lo_v = np.floor(np.clip(v - r_px, -4.0, h + 4.0) + 0.5).astype(np.int64)
-    hi_v = np.floor(np.clip(v + r_px, -4.0, h + 4.0) + 0.5).astype(np.int64)
-    outside = ok & ((hi_u < 0) | (lo_u > w - 1) | (hi_v < 0) | (lo_v > h - 1))
-    inside = ok & (lo_u >= 0) & (hi_u <= w - 1) & (lo_v >= 0) & (hi_v <= h - 1)
-    res = np.zeros(idx.shape, dtype=np.int8)
+    idx = None
+    if not front.all():
+        status = np.zeros(X.shape, dtype=np.int8)
+        status[Z + radius_m < -1e-9] = UNSEEN
+        if not front.any():
+            return status
+        idx = np.flatnonzero(front)
+        X, Y, Z = X[idx], Y[idx], Z[idx]
+    inv_z = 1.0 / Z
+    xn, yn = X * inv_z, Y * inv_z
+    rn = radius_m * np.sqrt(X * X + Y * Y + Z * Z) * inv_z / (Z - radius_m)
+    if model.distorted:
+        with np.errstate(over="ignore", invalid="ignore"):
+            xyd = cam.distort_normalized(np.stack([xn, yn], axis=1))
+        xd, yd = xyd[:, 0], xyd[:, 1]
+    else:
+        xd, yd = xn, yn
+    K = cam.K
+    u = K[0, 0] * xd + K[0, 1] * yd + K[0, 2]
+    v = K[1, 1] * yd + K[1, 2]
+    r_px = model.lipschitz_px * rn + _PIXEL_SLACK
+    ok = None
+    if model.distorted:
+        ok = np.isfinite(u) & np.isfinite(v) & (np.sqrt(xn * xn + yn * yn) + rn <= model.rho_max)
+        u, v, r_px = np.where(ok, u, 0.0), np.where(ok, v, 0.0), np.where(ok, r_px, 0.0)
+    # Pixel squares, as floats (only those inside the image become indices).
+    lo_u, hi_u = np.floor(u - r_px + 0.5), np.floor(u + r_px + 0.5)
+    lo_v, hi_v = np.floor(v - r_px + 0.5), np.floor(v + r_px + 0.5)
+    outside = (hi_u < 0) | (lo_u > w - 1) | (hi_v < 0) | (lo_v > h - 1)
+    inside = (lo_u >= 0) & (hi_u <= w - 1) & (lo_v >= 0) & (hi_v <= h - 1)
+    if ok is not None:
+        outside &= ok
+        inside &= ok
+    res = np.zeros(u.shape, dtype=np.int8)
     res[outside] = UNSEEN
     ii = np.flatnonzero(inside)
     if ii.size:
-        a_u, b_u = lo_u[ii], hi_u[ii] + 1
-        a_v, b_v = lo_v[ii], hi_v[ii] + 1
+        a_u, b_u = lo_u[ii].astype(np.intp), hi_u[ii].astype(np.intp) + 1
+        a_v, b_v = lo_v[ii].astype(np.intp), hi_v[ii].astype(np.intp) + 1
         count = (
             integral[b_v, b_u].astype(np.int64)
             - integral[a_v, b_u]
@@ -312,5 +321,7 @@ def cell_status(
         sub[count == area] = FG
         sub[count == 0] = BG
         res[ii] = sub
+    if idx is None:
+        return res
     status[idx] = res
     return status
