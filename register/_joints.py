@@ -106,6 +106,13 @@ def sub_curve(curve: np.ndarray, upto_m: float) -> np.ndarray:
     return out if len(out) >= 2 else np.stack([curve[0], end])
 
 
+def _proximal_joint_of(spec: JointSpec, others: dict | None):
+    """The found joint of kind along/proximal on the same part (set by estimate_joints)."""
+    if not others:
+        return None
+    return others.get(f"__proximal__{spec.part}")
+
+
 def joint_position(spec: JointSpec, curve: np.ndarray, stature_m: float,
                    params: RegisterParams, others: dict | None = None) -> tuple[np.ndarray, str]:
     """One joint from its rule; returns (position (3,), how it was found).
@@ -122,15 +129,31 @@ def joint_position(spec: JointSpec, curve: np.ndarray, stature_m: float,
         return point_at_fraction(curve, (total - d) / total if total > 0 else 0.0), "from_distal"
     if spec.kind == "fraction":
         return point_at_fraction(curve, spec.fraction), "fraction"
+    if spec.kind == "along":
+        anchor = (others or {}).get(spec.chord_joint)
+        if anchor is None:
+            return curve[0].copy(), "proximal (no anchor)"
+        at = _arc_position(curve, anchor) - spec.extend_ratio * stature_m
+        if at >= 0:
+            return point_at_fraction(curve, at / _cumlen(curve)[-1]), "along"
+        # past the chain's end, straight on along its proximal third (a chain's last
+        # few centimetres curve into the junction)
+        return curve[0] + (-at) * end_tangent(curve, "proximal", 0.35), "along, past the end"
     c = curve
     chord_end = spec.chord_end
     if spec.chord_joint is not None and others and spec.chord_joint in others:
         c = sub_curve(curve, _arc_position(curve, others[spec.chord_joint]))
         chord_end = 1.0
+    start = _proximal_joint_of(spec, others)
+    c_fallback = c
+    if start is not None and _arc_position(c, start) <= 0.0 and np.linalg.norm(start - c[0]) > 1e-9:
+        # a straight limb falls back to a fraction of the way from the proximal joint
+        # (which may lie past the chain's end) to the chord joint
+        c_fallback = np.concatenate([start[None], c], axis=0)
     p, dist, frac = bend_point(c, spec.window, chord_end)
     inner = spec.window[0] + 0.02 < frac < spec.window[1] - 0.02
     if dist < params.straight_limb_ratio * stature_m or not inner:
-        return point_at_fraction(c, spec.fraction), "straight: prior fraction"
+        return point_at_fraction(c_fallback, spec.fraction), "straight: prior fraction"
     return p, "bend"
 
 
@@ -141,9 +164,16 @@ def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: fl
     Bend joints are computed last, so that their ``chord_joint`` is known.
     """
     out: dict[str, np.ndarray] = {}
-    specs = sorted(model.joints, key=lambda j: j.kind == "bend")
+    rank = {"bend": 2, "along": 1, "mean": 3}
+    specs = sorted(model.joints, key=lambda j: rank.get(j.kind, 0))
     root = skel.get(model.root.name)
     for spec in specs:
+        if spec.kind == "mean":
+            have = [out[x] for x in spec.of if x in out]
+            if have:
+                out[spec.name] = np.mean(have, axis=0)
+                continue
+            spec = JointSpec(spec.name, spec.part, "proximal", extend_ratio=spec.extend_ratio)
         curve = skel.get(spec.part)
         if curve is None or len(curve) < 2:
             continue
@@ -153,4 +183,6 @@ def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: fl
             target = root[0] if j == model.root.proximal_junction else root[-1]
             p = p + spec.toward_junction * (target - p)
         out[spec.name] = p
+        if spec.kind in ("along", "proximal") and spec.part != model.root.name:
+            out[f"__proximal__{spec.part}"] = p
     return {j.name: out[j.name] for j in model.joints if j.name in out}

@@ -39,7 +39,7 @@ __all__ = [
     "builtin_model_path",
 ]
 
-_JOINT_KINDS = ("proximal", "distal", "from_distal", "fraction", "bend")
+_JOINT_KINDS = ("proximal", "distal", "from_distal", "along", "fraction", "bend", "mean")
 _AXIS_KINDS = ("junctions", "limbs", "feet", "bend")
 
 
@@ -98,6 +98,13 @@ class JointSpec:
     - ``"from_distal"``: the point ``extend_ratio * stature`` of arc length in
       from the distal end (the wrist behind the hand, the ankle behind the
       toes).
+    - ``"along"``: the point ``extend_ratio * stature`` of arc length from joint
+      ``chord_joint`` (of the same part) back towards the proximal end, on past
+      it along the proximal tangent when the chain is shorter (the hip above
+      the ankle by the leg's length: segmentation stops limb chains well
+      below the hip, so their proximal end is a poor hip).
+    - ``"mean"``: the mean of the joints named in ``of`` that were found (the
+      pelvis between the hips), else the ``proximal`` rule.
     - ``"fraction"``: the point at arc-length fraction ``fraction``.
     - ``"bend"``: the point of the curve, between arc fractions ``window``,
       farthest from the chord from the proximal end to the point at arc
@@ -122,6 +129,7 @@ class JointSpec:
     chord_end: float = 1.0
     chord_joint: str | None = None
     toward_junction: float = 0.0
+    of: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -281,9 +289,14 @@ def _validate(m: BodyModel) -> None:
     for j in m.joints:
         if j.chord_joint is not None:
             o = jnames.get(j.chord_joint)
-            if o is None or o.part != j.part or o.kind == "bend":
+            if o is None or o.part != j.part or o.kind in ("bend", "along", "mean"):
                 raise _err(m.name, f"joint {j.name!r}: chord_joint {j.chord_joint!r} must be a "
-                           "non-bend joint of the same part")
+                           "proximal/distal/from_distal/fraction joint of the same part")
+        if j.kind == "along" and j.chord_joint is None:
+            raise _err(m.name, f"joint {j.name!r}: kind 'along' needs a chord_joint")
+        if j.kind == "mean" and (not j.of or any(x not in jnames or jnames[x].kind == "mean"
+                                                 for x in j.of)):
+            raise _err(m.name, f"joint {j.name!r}: kind 'mean' needs 'of', a list of other joints")
     for c in m.up_cues + m.forward_cues:
         if c.kind not in _AXIS_KINDS:
             raise _err(m.name, f"axis cue kind must be one of {_AXIS_KINDS}, found {c.kind!r}")
@@ -333,6 +346,7 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 chord_end=float(j.get("chord_end", 1.0)),
                 chord_joint=None if j.get("chord_joint") is None else str(j["chord_joint"]),
                 toward_junction=float(j.get("toward_junction", 0.0)),
+                of=tuple(str(x) for x in j.get("of", ())),
             )
             for j in d.get("joints", ())
         )
