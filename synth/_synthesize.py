@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from types import MappingProxyType
 
 import numpy as np
 
@@ -81,7 +82,7 @@ def pose_sequence(subject: Subject, keyframes: Sequence[Pose], frames: int) -> l
 def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int = DEFAULTS.frames,
                noise: Noise | str | None = None, seed: int = DEFAULTS.seed, progress: bool = False,
                position_m=(0.0, 0.0, 0.0), heading_deg: float = 0.0, images: bool = False,
-               label_arrays: bool = True, perturb: float = 0.0) -> Capture:
+               label_arrays: bool = True, perturb: float = 0.0, lazy: bool = False) -> Capture:
     """Render a synthetic capture with ground truth, in memory.
 
     Parameters
@@ -114,6 +115,11 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
         If > 0, render with ``rig`` but give the capture a calibration
         perturbed by :func:`synth.perturb_rig` (scale ``perturb``, seeded by
         ``seed``); the true rig is kept in ``metadata["synth"]["true_rig"]``.
+    lazy : bool
+        Render each frame only when it is asked for (``capture.frame(i)``,
+        or while ``capture.write_capture`` writes it), so that long sequences
+        never sit in memory; the same frame renders identically every time.
+        Without it every frame is rendered now (with a progress bar if asked).
 
     Returns
     -------
@@ -168,19 +174,15 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
         raise EigenbodyError(f"synthesize: perturb must be >= 0, got {perturb}")
     cap_rig = perturb_rig(out_rig, perturb, seed) if perturb > 0 else out_rig
 
-    it = range(frames)
-    if progress:
-        from tqdm import tqdm
+    bodies: dict[int, object] = {}
 
-        it = tqdm(it, desc="render", unit="frame")
-    out_frames = []
-    bodies = {}
-    for i in it:
+    def make_frame(i: int) -> Frame:
         key = id(poses[i])
         body = bodies.get(key)
         if body is None:
             body = pose_body(subj, poses[i], position_m, heading_deg)
-            bodies = {key: body}  # consecutive identical poses reuse the body
+            bodies.clear()  # consecutive identical poses reuse the body
+            bodies[key] = body
         sil, lab = render(body, out_rig, labels=True)
         if not noise.is_clean:
             frng = np.random.default_rng([seed, i])
@@ -192,8 +194,9 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
         if label_arrays:
             truth["arrays"] = {f"labels_{n}": lab[n] for n in out_rig.names}
         imgs = render_shaded(body, out_rig) if images else {}
-        fid = f"{i:06d}"
-        out_frames.append(Frame(fid, sil, imgs, truth))
+        frame = Frame(f"{i:06d}", MappingProxyType(sil), MappingProxyType(imgs), truth)
+        frame.validate(cap_rig)
+        return frame
 
     metadata = {
         "provenance": {"tool": "synth", "generator": "eigenbody synth"},
@@ -219,4 +222,20 @@ def synthesize(pose="t_pose", subject=None, rig: Rig | None = None, frames: int 
     }
     if perturb > 0:
         metadata["synth"]["true_rig"] = out_rig.to_dict()
-    return Capture.from_frames(cap_rig, out_frames, metadata)
+    if lazy:
+        ids = tuple(f"{i:06d}" for i in range(frames))
+        last: dict[str, Frame] = {}
+
+        def load(frame_id: str) -> Frame:
+            if frame_id not in last:
+                last.clear()
+                last[frame_id] = make_frame(int(frame_id))
+            return last[frame_id]
+
+        return Capture(cap_rig, ids, MappingProxyType(metadata), None, load)
+    it = range(frames)
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc="render", unit="frame")
+    return Capture.from_frames(cap_rig, [make_frame(i) for i in it], metadata)

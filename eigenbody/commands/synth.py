@@ -97,9 +97,9 @@ def run(args: argparse.Namespace) -> int:
     noise = synth.Noise.parse(args.noise) if args.noise else None
     cap = synth.synthesize(pose, subject=subject, rig=rig, frames=frames, noise=noise, seed=seed,
                            heading_deg=_num(args.heading, "heading"), images=args.images,
-                           perturb=_num(args.perturb, "perturb", float, 0.0),
-                           progress=not args.no_progress)
-    progress = None if args.no_progress else (lambda it: tqdm(it, total=len(cap), desc="write", unit="frame"))
+                           perturb=_num(args.perturb, "perturb", float, 0.0), lazy=True)
+    # Frames render one at a time as they are written: the bar tracks the real work.
+    progress = None if args.no_progress else (lambda it: tqdm(it, total=len(cap), desc="synth", unit="frame"))
     out = write_capture(args.out, cap, overwrite=args.overwrite, progress=progress)
     s = cap.metadata["synth"]
     print(f"wrote {out}: {len(cap.rig)} cameras {width}x{height}, {len(cap)} frame(s), pose {s['pose']}, "

@@ -153,6 +153,19 @@ def test_synthesize_same_seed_same_capture():
     assert differs
 
 
+def test_lazy_capture_renders_the_same_frames():
+    rig = synth.ring_rig(2, 64, 48)
+    kw = dict(subject=6, rig=rig, frames=3, noise="holes=2,speckle=0.01", seed=3)
+    eager = synth.synthesize("walk_cycle", **kw)
+    lazy = synth.synthesize("walk_cycle", lazy=True, **kw)
+    assert lazy.frame_ids == eager.frame_ids and dict(lazy.metadata) == dict(eager.metadata)
+    for i in (2, 0, 2):
+        a, b = eager.frame(i), lazy.frame(i)
+        assert a.truth["pose"] == b.truth["pose"]
+        for n in rig.names:
+            np.testing.assert_array_equal(a.silhouettes[n], b.silhouettes[n])
+
+
 def test_noise_models_do_what_they_say():
     rig = synth.ring_rig(4, 120, 90)
     clean = synth.synthesize("a_pose", rig=rig, seed=2)
