@@ -11,6 +11,7 @@ from ._cleanup import clean_occupancy, reprojection_iou, surface_mask
 from ._frame import CarveResult, carve_frame
 from ._grid import VoxelGrid
 from ._params import CarveParams
+from ._plot import render_grid_png
 
 __all__ = [
     "VoxelGrid",
@@ -24,4 +25,5 @@ __all__ = [
     "clean_occupancy",
     "reprojection_iou",
     "surface_mask",
+    "render_grid_png",
 ]

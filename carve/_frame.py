@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
@@ -57,7 +57,7 @@ class CarveResult:
     cleanup: Mapping
     timings_s: Mapping[str, float]
     bounds_m: tuple[np.ndarray, np.ndarray]
-    params: CarveParams = field(default_factory=CarveParams)
+    params: CarveParams
 
     def figures(self) -> dict:
         """The quality figures as a JSON-ready dict."""

@@ -107,8 +107,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from capture import atomic_output_dir, read_capture
-    from carve import carve_frame
-    from carve._plot import render_grid_png
+    from carve import carve_frame, render_grid_png
 
     params = params_from_args(args)
     cap = read_capture(args.capture)
