@@ -23,7 +23,14 @@ from pathlib import Path
 
 from .._errors import EigenbodyError
 from ._colmap import COLMAP_MODELS, read_colmap, write_colmap
-from ._common import UNITS_TO_M, Calibration, RawCamera, infer_up_file, rotation_up_to_z
+from ._common import (
+    UNITS_TO_M,
+    Calibration,
+    RawCamera,
+    infer_units,
+    infer_up_file,
+    rotation_up_to_z,
+)
 from ._middlebury import read_middlebury_par, write_middlebury_par
 from ._opencv import read_camera_xml, read_easymocap, write_camera_xml, write_easymocap
 from ._projection import (
@@ -58,6 +65,7 @@ __all__ = [
     "write_thu_calib",
     "thu_camera_name",
     "infer_up_file",
+    "infer_units",
     "rotation_up_to_z",
 ]
 

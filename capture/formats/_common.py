@@ -25,10 +25,12 @@ from .._errors import EigenbodyError
 
 __all__ = [
     "UNITS_TO_M",
+    "INFER_DISTANCE_RANGE_M",
     "Calibration",
     "RawCamera",
     "build_calibration",
     "infer_up_file",
+    "infer_units",
     "rotation_up_to_z",
 ]
 
@@ -278,7 +280,35 @@ def _resolve_up(up, cams, default, path) -> tuple[np.ndarray, str]:
     return vec / np.linalg.norm(vec), f"{how}: vector {vec.tolist()}"
 
 
-def _resolve_scale(units, scale_to_m, default_units, path) -> tuple[float, str]:
+#: ``units='infer'`` picks the unit that puts the median camera-to-subject distance here (m).
+INFER_DISTANCE_RANGE_M = (0.3, 10.0)
+
+
+def infer_units(cams: Sequence[RawCamera]) -> tuple[str, str]:
+    """Guess the file's length unit from how far the cameras are from what they look at.
+
+    The median distance from the camera centres to the point nearest all optical
+    axes is taken in each of m, dm, cm, mm (in that order) and the first unit that
+    puts it within :data:`INFER_DISTANCE_RANGE_M` wins. A heuristic: declare the
+    unit when it is known.
+    """
+    centres = np.array([-c.R_file.T @ c.t_file for c in cams])
+    axes = np.array([c.R_file[2] for c in cams])
+    A = sum(np.eye(3) - np.outer(d, d) for d in axes)
+    b = sum((np.eye(3) - np.outer(d, d)) @ c for c, d in zip(centres, axes, strict=True))
+    target = np.linalg.lstsq(A, b, rcond=None)[0]
+    dist = float(np.median(np.linalg.norm(centres - target, axis=1)))
+    lo, hi = INFER_DISTANCE_RANGE_M
+    for unit in ("m", "dm", "cm", "mm"):
+        if lo <= dist * UNITS_TO_M[unit] < hi:
+            return unit, f"inferred: {unit} (median camera distance {dist:.4g} file units)"
+    raise EigenbodyError(
+        f"cannot infer the unit: the median camera distance is {dist:.4g} file units, which is "
+        f"within {lo}-{hi} m in none of m, dm, cm, mm; declare units or scale_to_m"
+    )
+
+
+def _resolve_scale(units, scale_to_m, default_units, path, cams=()) -> tuple[float, str]:
     if scale_to_m is not None:
         s = float(scale_to_m)
         if not np.isfinite(s) or s <= 0:
@@ -290,9 +320,15 @@ def _resolve_scale(units, scale_to_m, default_units, path) -> tuple[float, str]:
     if units is None:
         units, how = default_units, "format default"
     key = str(units).strip().lower()
+    if key == "infer":
+        try:
+            key, how = infer_units(cams)
+        except EigenbodyError as exc:
+            raise EigenbodyError(f"{path}: {exc}") from None
+        return UNITS_TO_M[key], how
     if key not in UNITS_TO_M:
         raise EigenbodyError(
-            f"{path}: units must be one of {', '.join(UNITS_TO_M)}, got {units!r}"
+            f"{path}: units must be one of {', '.join(UNITS_TO_M)} or 'infer', got {units!r}"
         )
     return UNITS_TO_M[key], f"{how}: {key}"
 
@@ -316,7 +352,8 @@ def build_calibration(
     Parameters
     ----------
     raw : sequence of RawCamera
-    units, scale_to_m : declared unit name or metres per file unit (or None: format default)
+    units, scale_to_m : declared unit name (or ``'infer'``, :func:`infer_units`) or metres per
+        file unit (or None: the format's default)
     up : axis name ('+x' ... '-z'), 'infer', a 3-vector in the file frame, or None (default)
     image_sizes : (width, height), mapping name -> (width, height), or None
         Sizes for formats that do not store them.
@@ -332,7 +369,7 @@ def build_calibration(
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise EigenbodyError(f"{source}: camera names repeated: {', '.join(dup)}")
-    s, units_how = _resolve_scale(units, scale_to_m, default_units, source)
+    s, units_how = _resolve_scale(units, scale_to_m, default_units, source, raw)
     up_file, up_how = _resolve_up(up, raw, default_up, source)
     A = rotation_up_to_z(up_file)
     cams = []

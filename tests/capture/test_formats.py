@@ -334,3 +334,16 @@ def test_unknown_format_names_the_path(tmp_path):
         read_calibration(tmp_path)
     with pytest.raises(EigenbodyError, match="unknown calibration format 'bundler'"):
         read_calibration(f, format="bundler")
+
+
+def test_units_inferred_from_camera_distance(tmp_path):
+    rig = ring_rig(4)  # cameras about 3 m from the subject
+    mm = Rig(tuple(Camera(c.name, c.K, c.dist, c.width, c.height, c.R, 1000 * c.t) for c in rig))
+    write_easymocap(tmp_path / "mm", mm)
+    cal = read_easymocap(tmp_path / "mm", units="infer")
+    assert cal.scale_to_m == pytest.approx(0.001) and "inferred: mm" in cal.units_how
+    assert_same_rig(rig, cal.rig, atol=1e-9)
+    far = Rig(tuple(Camera(c.name, c.K, c.dist, c.width, c.height, c.R, 1e6 * c.t) for c in rig))
+    write_easymocap(tmp_path / "far", far)
+    with pytest.raises(EigenbodyError, match="cannot infer the unit"):
+        read_easymocap(tmp_path / "far", units="infer")
