@@ -8,6 +8,7 @@ Conventions: ``docs/synth.md`` and ``docs/conventions.md``.
 from ._body import FINE_PARTS, Body, body_from_truth, pose_body, self_intersections, voxelize_body
 from ._noise import Noise, apply_noise
 from ._params import DEFAULTS, SynthParams
+from ._pictures import save_capture_preview, save_pose_gallery
 from ._pose import (
     DOF_LIMITS_DEG,
     POSE_CLASS,
@@ -72,4 +73,6 @@ __all__ = [
     "synthesize",
     "SEQUENCES",
     "pose_sequence",
+    "save_pose_gallery",
+    "save_capture_preview",
 ]

@@ -42,6 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--perturb", default=0.0,
                    help="perturb the written calibration by this scale (robustness tests; default 0)")
     p.add_argument("--images", action="store_true", help="also write shaded colour images")
+    p.add_argument("--preview", default=None, metavar="PNG",
+                   help="also save a picture of frame 0 (silhouettes and part labels) to this PNG")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output folder")
 
@@ -101,6 +103,9 @@ def run(args: argparse.Namespace) -> int:
     # Frames render one at a time as they are written: the bar tracks the real work.
     progress = None if args.no_progress else (lambda it: tqdm(it, total=len(cap), desc="synth", unit="frame"))
     out = write_capture(args.out, cap, overwrite=args.overwrite, progress=progress)
+    if args.preview:
+        synth.save_capture_preview(cap, args.preview)
+        print(f"preview of frame 0: {args.preview}")
     s = cap.metadata["synth"]
     print(f"wrote {out}: {len(cap.rig)} cameras {width}x{height}, {len(cap)} frame(s), pose {s['pose']}, "
           f"subject {s['subject']['kind']} {s['subject']['stature_m']:.2f} m")

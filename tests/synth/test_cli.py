@@ -55,8 +55,10 @@ def test_synth_command_noise_overwrite_and_errors(tmp_path, capsys):
     # Through the real entry point: an existing folder is a one-line error, exit 2.
     assert main(["synth", *args]) == 2
     assert "overwrite" in capsys.readouterr().err
-    assert _run([*args, "--overwrite", "--distortion=-0.1,0.01,0,0,0"]) == 0
+    assert _run([*args, "--overwrite", "--distortion=-0.1,0.01,0,0,0", "--preview",
+                 str(tmp_path / "preview.png")]) == 0
     assert read_capture(out).rig[0].has_distortion
+    assert (tmp_path / "preview.png").stat().st_size > 1000
     for bad, word in ((["--pose", "moonwalk"], "--pose"), (["--size", "64by48"], "--size"),
                       (["--cameras", "0"], "--cameras"), (["--noise", "blur=2"], "--noise"),
                       (["--distortion", "1,2"], "--distortion"), (["--frames", "x"], "--frames"),

@@ -238,6 +238,20 @@ def test_shaded_images_and_trimesh_export(tmp_path):
     assert (tmp_path / "body.ply").stat().st_size > 1000
 
 
+def test_pictures_are_written(tmp_path):
+    import cv2
+
+    gallery = synth.save_pose_gallery(tmp_path / "g.png", poses=["t_pose", "sit"], cols=2, size=(80, 100))
+    img = cv2.imread(gallery)
+    assert img is not None and img.shape[1] == 160 and (img < 200).any()
+    cap = synth.synthesize("star", rig=synth.ring_rig(3, 64, 48))
+    prev = cv2.imread(synth.save_capture_preview(cap, tmp_path / "p.png"))
+    assert prev is not None and prev.shape[0] > 100
+    # The part colours are in the picture.
+    col = synth.PART_COLORS_RGB[3][::-1].astype(int)  # left arm, BGR
+    assert (np.abs(prev.astype(int) - col).sum(axis=2) < 30).any()
+
+
 def test_capture_truth_holds_label_images_matching_silhouettes():
     rig = synth.ring_rig(2, 80, 60)
     cap = synth.synthesize("hands_clasped", subject=3, rig=rig, perturb=1.0, seed=5)
