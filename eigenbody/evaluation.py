@@ -260,7 +260,11 @@ def _job(case: Case, baselines: Sequence[str], pictures_dir: str | None) -> list
         return [{"case": case.case_id, "block": case.block, "pose": case.pose,
                  "pose_class": case.pose_class, "subject": case.subject, "method": m,
                  "ok": False, "message": f"error: {type(exc).__name__}: {exc}",
-                 "traceback": traceback.format_exc()}
+                 "traceback": traceback.format_exc(),
+                 # a case that crashed scores as nothing found, so means do not hide it
+                 "label_acc_strict": 0.0, "label_acc_mirror": 0.0,
+                 "reg_correct_strict": False, "reg_correct_mirror": False,
+                 "joints_missing": len(JOINTS)}
                 for m in (METHOD, *baselines)]
 
 
@@ -287,16 +291,25 @@ def _median(rows, key) -> float:
 def class_table(rows: Sequence[Mapping], methods: Sequence[str]) -> list[dict]:
     """Aggregate per (method, pose class) plus ``all``.
 
-    Label accuracy is the mean over cases; registration-correct the fraction
+    Rows: each pose class over the suite's first block, each further block
+    (a noise variant) over all its poses, and ``all``. Label accuracy is the
+    mean over cases; registration-correct the fraction
     of cases; joint median and p90 over every joint of every case of the class;
     curve distance the median over cases (one wild curve would swamp a mean).
     """
     out = []
+    blocks = list(dict.fromkeys(r.get("block") for r in rows))
+    first = blocks[0] if blocks else None
     classes = [c for c in POSE_CLASSES if any(r.get("pose_class") == c for r in rows)]
     classes += sorted({r.get("pose_class") for r in rows} - set(classes) - {None})
+    # pose classes over the first (clean) block; each further block (a noise variant)
+    # as one row over its poses; then everything
+    groups = [(c, lambda r, c=c: r.get("block") == first and r["pose_class"] == c) for c in classes]
+    groups += [(str(b), lambda r, b=b: r.get("block") == b) for b in blocks[1:]]
+    groups += [("all", lambda r: True)]
     for m in methods:
-        for c in [*classes, "all"]:
-            sel = [r for r in rows if r["method"] == m and (c == "all" or r["pose_class"] == c)]
+        for c, keep in groups:
+            sel = [r for r in rows if r["method"] == m and keep(r)]
             if not sel:
                 continue
             jm = np.concatenate([np.asarray(r.get("joint_errors_mm", []), float) for r in sel])

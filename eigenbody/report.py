@@ -313,7 +313,7 @@ def plot_suite(rows: Sequence[Mapping], methods: Sequence[str], classes: Sequenc
         for mi, m in enumerate(methods):
             vals = []
             for c in classes:
-                v = [r[key] for r in rows if r["method"] == m and r["pose_class"] == c]
+                v = [r.get(key, np.nan) for r in rows if r["method"] == m and r["pose_class"] == c]
                 vals.append(100 * float(np.nanmean(v)) if v else np.nan)
             x = np.arange(len(classes)) + (mi - (len(methods) - 1) / 2) * width
             ax.bar(x, vals, width, label=m)
