@@ -403,16 +403,8 @@ def open_image_folder(
         cpath = Path(calibration) if calibration is not None else (
             src / rec["calibration"] if rec else src)
         fmt, cpath = detect_calibration_format(cpath)
-        if fmt in ("thu",) and "image_sizes" not in opts and rec and "images" in rec:
-            from .formats._common import image_size_of
-
-            opts["image_sizes"] = image_size_of(src / _template(rec["images"], "", 0))
-        elif fmt == "thu" and "image_sizes" not in opts:
-            imgs = _images_in(src / "images") if (src / "images").is_dir() else []
-            if imgs:
-                from .formats._common import image_size_of
-
-                opts["image_sizes"] = image_size_of(imgs[0])
+        if fmt == "thu" and "image_sizes" not in opts:  # the THU file has no image size
+            opts["image_sizes"] = _first_image_size(src, rec)
         cal = read_calibration(cpath, fmt, **opts)
     calib_dir = Path(cal.source) if Path(cal.source).is_dir() else Path(cal.source).parent
     if rec:
@@ -459,6 +451,16 @@ def open_image_folder(
     if rec and "notes" in rec:
         meta["notes"] = rec["notes"]
     return Capture(cal.rig, ids, MappingProxyType(meta), None, loader)
+
+
+def _first_image_size(src: Path, rec: Mapping | None) -> tuple[int, int] | None:
+    """The size of the first camera's image, for calibrations that do not store it."""
+    from .formats._common import image_size_of
+
+    if rec and "images" in rec:
+        return image_size_of(src / _template(rec["images"], "", 0))
+    imgs = _images_in(src / "images") if (src / "images").is_dir() else []
+    return image_size_of(imgs[0]) if imgs else None
 
 
 class _Loader:

@@ -36,8 +36,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="calibration file or folder (default: the recipe's, else detected in SRC)")
     p.add_argument("--calibration-format", choices=sorted(FORMATS), default=None,
                    help="calibration format (default: detected)")
-    p.add_argument("--units", choices=sorted(UNITS_TO_M), default=None,
-                   help="length unit of the calibration (default: the format's or the recipe's)")
+    p.add_argument("--units", choices=[*sorted(UNITS_TO_M), "infer"], default=None,
+                   help="length unit of the calibration, or 'infer' from the camera distances "
+                        "(default: the format's or the recipe's)")
     p.add_argument("--scale-to-m", type=float, default=None,
                    help="metres per calibration unit (instead of --units)")
     p.add_argument("--up", default=None,
