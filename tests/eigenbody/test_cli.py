@@ -73,3 +73,17 @@ def test_demo_refuses_existing_output_without_overwrite(capsys, tmp_path):
     (out / "keep.txt").write_text("x")
     _one_line_error(capsys, ["demo", "--out", str(out)], "--overwrite")
     assert (out / "keep.txt").read_text() == "x"
+
+
+def test_config_command_dumps_json_and_checks_files(capsys, tmp_path):
+    import json
+
+    import carve
+
+    assert main(["config", "--dump", "--format", "json", "--carve.tolerance", "1"]) == 0
+    cfg = json.loads(capsys.readouterr().out)
+    assert cfg["carve"]["tolerance"] == 1
+    assert cfg["carve"]["voxel_size_m"] == carve.CarveParams().voxel_size_m
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"segment": {"n_dimz": 3}}')
+    _one_line_error(capsys, ["config", "--config", str(bad)], "bad.json", "n_dimz")
