@@ -69,7 +69,7 @@ class RegisterParams:
     segmentation grew into the trunk), the chain is cut there; the two pieces
     are joined by a strong connection, so the uncut chain stays a candidate."""
 
-    split_scale: float = 1.5
+    split_scale: float = 2.0
     """... an end meets a chain when it lies within this times the sum of the two
     mean thicknesses of an interior point of the chain's curve ..."""
 

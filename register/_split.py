@@ -86,10 +86,13 @@ def split_t_junctions(seg: Segmentation, params: RegisterParams):
             joined[(x, y.segment_id)] = max(joined.get((x, y.segment_id), 0.0), c.probability)
     cands = []
     for s in seg.segments:
-        c = np.asarray(s.curve_world, np.float64)
-        L = _cumlen(c)
-        if len(c) < 3 or L[-1] <= 0:
+        c0 = np.asarray(s.curve_world, np.float64)
+        L0 = _cumlen(c0)
+        if len(c0) < 2 or L0[-1] <= 0:
             continue
+        # resample finely: distances to the curve, not to its few samples
+        L = np.linspace(0.0, L0[-1], 200)
+        c = np.stack([np.interp(L, L0, c0[:, k]) for k in range(3)], axis=1)
         margin = max(params.split_min_end_ratio * extent, 3.0 * float(s.mean_thickness_m))
         interior = (L > margin) & (L < L[-1] - margin)
         if not interior.any():

@@ -170,7 +170,8 @@ def human():
     return human_chains
 
 
-def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, split=None):
+def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, split=None,
+                       merge_into_trunk=None):
     """A segmentation built from synth's per-voxel part truth (an oracle for the segment stage).
 
     Each truth part is one segment; voxels within ``gap_voxels`` of another
@@ -180,6 +181,8 @@ def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, s
     limbs: shoulder / hip), the curve the centroids of 16 bins of site value. Ends closer than
     ``link_m`` are joined with probability ``exp(-(d / sigma_m)**2 / 2)``.
     ``split``: {part id: fraction}: cut that part's segment in two.
+    ``merge_into_trunk``: a part id grown into the trunk chain (as segmentation
+    sometimes does): one chain from the neck down through that limb.
 
     Returns (Segmentation, grid origin, occupancy, truth labels per node).
     """
@@ -194,11 +197,14 @@ def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, s
     pts = origin + voxel_m * idx
     tl = lab[tuple(idx.T)].astype(np.int64)
     n = len(idx)
-    owner = tl.copy()
     st = np.ones((3,) * 3, bool)
+    if merge_into_trunk:
+        lab = np.where(lab == merge_into_trunk, 1, lab)
+    owner = lab[tuple(idx.T)].astype(np.int64)
+    own_lab = owner.copy()
     for p in range(1, 7):
         other = ndimage.binary_dilation((lab > 0) & (lab != p), st, iterations=gap_voxels)
-        owner[(tl == p) & other[tuple(idx.T)]] = -1
+        owner[(own_lab == p) & other[tuple(idx.T)]] = -1
     g = node_graph(idx, voxel_m)
     segs = []
     seg_id = np.full(n, -1, np.int64)
@@ -210,8 +216,8 @@ def truth_segmentation(body, voxel_m, gap_voxels=1, link_m=0.12, sigma_m=0.06, s
             continue
         sub = g[nodes][:, nodes]
         # source: the part's node nearest its proximal joint (trunk: pelvis, head: neck, ...)
-        prox = {1: "pelvis", 2: "neck", 3: "left_shoulder", 4: "right_shoulder", 5: "left_hip",
-                6: "right_hip"}[p]
+        prox = {1: "neck" if merge_into_trunk else "pelvis", 2: "neck", 3: "left_shoulder",
+                4: "right_shoulder", 5: "left_hip", 6: "right_hip"}[p]
         src = np.array([int(np.argmin(np.linalg.norm(pts[nodes] - body.joints_world[prox], axis=1)))])
         d = dijkstra(sub, directed=False, indices=src, min_only=True)
         ok = np.isfinite(d)

@@ -24,11 +24,12 @@ pytestmark = pytest.mark.skipif(not hasattr(segment, "segment_grid"),
                                 reason="segment.segment_grid has not landed yet")
 
 
-def _segment_quality(seg, tl, n_parts):
+def _segment_quality(seg, tl, n_parts, origin):
     """(at most one pure chain per part?, owner part id per segment, summary).
 
     Pure: >= 0.75 of a chain's nodes in one truth part (the trunk chain also
-    takes the limbs' junction voxels).
+    takes the limbs' junction voxels). Pieces that register cut from one
+    segment (``origin``) may share their part.
     """
     owners, summary = [], []
     good = True
@@ -37,7 +38,10 @@ def _segment_quality(seg, tl, n_parts):
         owners.append(int(np.argmax(counts)))
         summary.append(f"s{s.segment_id}:part{owners[-1]}({counts.max() / len(s.nodes):.2f})")
         good &= counts.max() / len(s.nodes) >= 0.75
-    good &= len(set(owners)) == len(owners)
+    by_part = {}
+    for i, o in enumerate(owners):
+        by_part.setdefault(o, set()).add(origin[i])
+    good &= all(len(v) == 1 for v in by_part.values())
     return good, owners, " ".join(summary)
 
 
@@ -51,7 +55,7 @@ def test_open_pose_through_segment(pose):
     reg = register.register(seg)
     assert reg.ok or not seg.ok
     used = reg.info.get("split_segmentation", seg)  # register may cut chains at T-junctions
-    good, owners, summary = _segment_quality(used, tl, 6)
+    good, owners, summary = _segment_quality(used, tl, 6, reg.info["split_from"])
     if not good:
         pytest.skip(f"segment returned {len(seg.segments)} chains ({len(used.segments)} after "
                     "cutting at T-junctions), not at most one pure chain per part: "
@@ -89,7 +93,7 @@ def test_quadruped_through_segment():
     model = register.load_body_model("quadruped")
     reg = register.register(seg, model)
     used = reg.info.get("split_segmentation", seg)
-    good, owners, summary = _segment_quality(used, tl, 7)
+    good, owners, summary = _segment_quality(used, tl, 7, reg.info["split_from"])
     if not good:
         pytest.skip(f"segment returned {len(seg.segments)} chains on the quadruped, not one pure "
                     f"chain per part: {summary}")

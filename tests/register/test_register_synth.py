@@ -111,6 +111,23 @@ def test_split_arm_is_merged(oracle_seg):
     assert float(np.mean(reg.labels == tl)) > 0.97
 
 
+@pytest.mark.parametrize("pose", ["t_pose", "walk"])
+def test_leg_grown_into_the_trunk_is_cut_out(oracle_seg, pose):
+    body = synth.pose_body(synth.default_subject(), pose, (0, 0, 0), 70.0)
+    seg, _o, _occ, tl, pieces = oracle_seg(body, VOXEL_M, merge_into_trunk=PART_IDS["right_leg"])
+    assert len(seg.segments) == 5
+    reg = register.register(seg)
+    assert "cut at T-junctions" in reg.message, reg.message
+    assert reg.missing_parts == (), reg.message
+    used = reg.info["split_segmentation"]
+    owner = {s.segment_id: PARTS[int(np.argmax(np.bincount(tl[s.nodes], minlength=7))) - 1]
+             for s in used.segments}
+    got = {name: {owner[s] for s in t["segments"]} for name, t in reg.best.terms["parts"].items()}
+    assert got == {name: {name} for name in PARTS}, (got, reg.message)
+    assert reg.left_right_confident, reg.message
+    assert float(np.mean(reg.labels == tl)) > 0.85
+
+
 def test_label_volume_and_picture(oracle_seg, tmp_path):
     import carve
 
