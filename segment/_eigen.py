@@ -14,7 +14,7 @@ from capture import EigenbodyError
 from ._graph import connected_components
 from ._params import SegmentParams
 
-__all__ = ["laplacian", "laplacian_eigenmap", "eigen_residuals", "fix_signs"]
+__all__ = ["laplacian", "laplacian_eigenmap", "eigen_residuals", "fix_signs", "blas_threads"]
 
 
 def laplacian(W: sp.spmatrix) -> sp.csr_matrix:
@@ -30,17 +30,24 @@ def eigen_residuals(L: sp.spmatrix, Y: np.ndarray, lam: np.ndarray) -> np.ndarra
 
 
 def fix_signs(Y: np.ndarray) -> np.ndarray:
-    """Flip columns so that each column's entry of largest magnitude is positive.
+    """Flip columns to a deterministic sign.
 
-    Ties (to 1e-9 relative) are broken by the lowest node index, so the result
-    depends only on the vectors, not on the solver's sign choice.
+    A column's sign makes its third moment ``sum(y^3)`` positive (the long
+    tail, e.g. a limb's free end, is positive). When that moment vanishes
+    (to ``1e-3 / sqrt(n)``, as for the antisymmetric modes of a symmetric
+    shape) the sign makes ``y . r`` positive for a fixed pseudo-random vector
+    ``r`` (seeded, one entry per node): robust to solver noise, unlike the
+    sign of the largest entry, which ties under symmetry.
     """
     Y = np.array(Y, dtype=np.float64, copy=True)
+    n = Y.shape[0]
+    r = np.random.default_rng(20240611).standard_normal(n)
     for j in range(Y.shape[1]):
-        a = np.abs(Y[:, j])
-        i = int(np.flatnonzero(a >= a.max() * (1 - 1e-9))[0])
-        if Y[i, j] < 0:
-            Y[:, j] = -Y[:, j]
+        y = Y[:, j]
+        m3 = float(np.sum(y**3)) * np.sqrt(n)
+        s = m3 if abs(m3) > 1e-3 else float(y @ r)
+        if s < 0:
+            Y[:, j] = -y
     return Y
 
 
@@ -90,7 +97,7 @@ def _amg_preconditioner(L, shift):
     import pyamg
 
     A = (L + shift * sp.identity(L.shape[0], format="csr")).tocsr()
-    ml = pyamg.smoothed_aggregation_solver(A, max_coarse=500)
+    ml = pyamg.smoothed_aggregation_solver(A, max_coarse=max(10, min(500, A.shape[0] // 8)))
     return ml
 
 
@@ -140,6 +147,19 @@ def _solve_lobpcg(L, B, d, params):
     return vals, vecs, len(hist)
 
 
+def blas_threads(params: SegmentParams):
+    """Context limiting BLAS threads to ``params.blas_threads`` (no-op when None or threadpoolctl is missing)."""
+    import contextlib
+
+    if params.blas_threads is None:
+        return contextlib.nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl comes with scikit-learn
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=int(params.blas_threads), user_api="blas")
+
+
 def laplacian_eigenmap(
     W: sp.spmatrix,
     n_dims: int | None = None,
@@ -177,6 +197,11 @@ def laplacian_eigenmap(
         ``residuals`` (d,), ``tol_abs``, ``iterations``, ``seconds``.
     """
     params = params or SegmentParams()
+    with blas_threads(params):
+        return _eigenmap(W, n_dims, params)
+
+
+def _eigenmap(W, n_dims, params):
     d = int(n_dims if n_dims is not None else params.n_dims)
     if not sp.issparse(W) or W.shape[0] != W.shape[1]:
         raise EigenbodyError(f"W: expected a square sparse adjacency matrix, got {type(W).__name__}")

@@ -35,12 +35,13 @@ class SegmentParams:
     """Graphs with at most this many nodes are solved densely (numpy eigh)."""
     arpack_max_nodes: int = 8000
     """Graphs up to this many nodes use ARPACK shift-invert; larger ones LOBPCG + AMG."""
-    residual_tol: float = 1e-3
-    """Accept an eigenpair when ||L y - lambda y|| <= residual_tol * lambda_max_bound.
+    residual_tol: float = 1e-2
+    """Accept an eigenpair when ||L y - lambda y|| <= residual_tol * lambda_d (lambda_d: the largest kept).
 
-    ``lambda_max_bound`` is 2 max(D_ii) (Gershgorin), so the tolerance is
-    relative to the spectrum's width. Segmentations are unchanged at 1e-5
-    (tests/segment/test_eigenmap.py).
+    Relative to lambda_d, not to the spectrum's width: the kept eigenvalues are
+    about 1e-3 of max(D_ii), so a width-relative tolerance would accept noise.
+    The segmentation is unchanged at 1e-6 (adjusted Rand index >= 0.997 on
+    synth poses; tests/segment/test_segment.py and docs/segment.md).
     """
     lobpcg_maxiter: int = 300
     """LOBPCG iteration limit before falling back to ARPACK."""
@@ -52,6 +53,9 @@ class SegmentParams:
     """Use the coarse-grid start only for graphs of at least this many nodes."""
     extra_vectors: int = 2
     """Additional eigenvectors LOBPCG carries in its block (better convergence; dropped after)."""
+    blas_threads: int | None = 1
+    """BLAS threads while solving and growing: the blocks are small, and extra threads only
+    contend (10x slower setup measured on a shared 2-core machine). None keeps the default."""
     seed: int = 0
     """Seed of random starting vectors (results are deterministic)."""
 
@@ -120,12 +124,13 @@ class SegmentParams:
     """Samples of each segment's 3-D skeleton curve."""
 
     # --- end graph (paper Section 2.3) -----------------------------------------
-    end_distance_m: float = 0.12
-    """Join two chain ends closer than this in 3-D (metres; for pixels, in the points' units)."""
+    end_distance_m: float = 0.10
+    """Join two chain ends whose end caps are closer than this in 3-D (distance less both thicknesses; metres,
+    for pixels in the points' units)."""
     end_distance_voxels: float = 4.0
     """... or closer than this many node spacings, whichever is larger."""
     end_sigma_fraction: float = 0.5
-    """Probability exp(-(d / (sigma))^2 / 2) with sigma = end_sigma_fraction * threshold."""
+    """Probability exp(-(gap / sigma)^2 / 2) with sigma = end_sigma_fraction * threshold."""
 
     def __post_init__(self) -> None:
         if self.connectivity not in (4, 8, 6, 18, 26):

@@ -127,7 +127,7 @@ def plot_segments_3d(seg, path, labels=None, max_points: int = 30000, title: str
         mid = (P.max(axis=0) + P.min(axis=0)) / 2 if P.size else np.zeros(3)
         for k, (el, az) in enumerate(views):
             ax = fig.add_subplot(1, len(views), k + 1, projection="3d")
-            ax.scatter(P[idx, 0], P[idx, 1], P[idx, 2], c=c, s=1.5, alpha=0.35, linewidths=0)
+            ax.scatter(P[idx, 0], P[idx, 1], P[idx, 2], c=c, s=2.5, alpha=0.6, linewidths=0)
             for s in seg.segments:
                 ax.plot(*s.curve_world.T, "k-", lw=2)
                 ax.scatter(*s.ends_world.T, c="k", s=12)

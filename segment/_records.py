@@ -70,7 +70,10 @@ class EndConnection:
     """A possible joint between two chain ends, with its probability in [0, 1].
 
     ``distance_world_m`` and ``distance_eig`` are the distances between the two
-    ends in 3-D and in eigenspace.
+    ends in 3-D and in eigenspace (the latter scaled by sqrt(n), see
+    ``docs/segment.md``); ``gap_world_m`` is the 3-D distance less the two
+    chains' thicknesses at those ends (the gap between the end caps; 0 when
+    they overlap), from which the probability is computed.
     """
 
     a: ChainEnd
@@ -78,6 +81,7 @@ class EndConnection:
     probability: float
     distance_world_m: float
     distance_eig: float
+    gap_world_m: float = float("nan")
 
 
 @dataclass(frozen=True, eq=False)

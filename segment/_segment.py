@@ -10,7 +10,7 @@ import scipy.sparse as sp
 
 from capture import EigenbodyError
 
-from ._eigen import laplacian_eigenmap
+from ._eigen import blas_threads, laplacian_eigenmap
 from ._graph import build_graph, connected_components
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
@@ -76,6 +76,11 @@ def segment_nodes(
     p = params or SegmentParams()
     if not isinstance(p, SegmentParams):
         raise EigenbodyError(f"params: expected a segment.SegmentParams, got {type(p).__name__}")
+    with blas_threads(p):
+        return _segment_nodes(node_index, points_world, p, progress, spacing, embedding)
+
+
+def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) -> Segmentation:
     idx = np.asarray(node_index)
     pts = np.asarray(points_world, dtype=np.float64)
     if idx.ndim != 2 or idx.shape[1] not in (2, 3):
@@ -350,12 +355,15 @@ def _nearest(P, Q, chunk=4096):
 
 
 def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParams | None = None) -> EndGraph:
-    """The graph of chain ends (paper Section 2.3).
+    """The graph of chain ends (paper Section 2.3), measured in 3-D.
 
-    Two ends of different segments are joined when their 3-D distance is below
-    ``max(end_distance_m, end_distance_voxels * spacing)``; the probability is
-    ``exp(-(d / sigma)^2 / 2)`` with ``sigma = end_sigma_fraction * threshold``.
-    The eigenspace distance (scaled by sqrt(n)) is recorded beside it.
+    The gap between two ends of different segments is their 3-D distance less
+    the two chains' thicknesses there (``thickness_m`` at that end): the
+    distance between the end caps' surfaces. Ends with a gap below
+    ``max(end_distance_m, end_distance_voxels * spacing)`` are joined, with
+    probability ``exp(-(gap / sigma)^2 / 2)``, ``sigma = end_sigma_fraction *
+    threshold``. The eigenspace distance (scaled by sqrt(n)) is recorded beside
+    it.
 
     Parameters
     ----------
@@ -374,6 +382,11 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
     thr = max(p.end_distance_m, p.end_distance_voxels * spacing)
     sigma = p.end_sigma_fraction * thr
     ends = [(s.segment_id, e) for s in segments for e in (0, 1)]
+
+    def radius(s, e):
+        r = s.thickness_m[0 if e == 0 else -1]
+        return float(r) if np.isfinite(r) else 0.0
+
     conns = []
     for a in range(len(ends)):
         for b in range(a + 1, len(ends)):
@@ -381,12 +394,13 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
             sb, eb = ends[b]
             if sa == sb:
                 continue
-            dw = float(np.linalg.norm(segments[sa].ends_world[ea] - segments[sb].ends_world[eb]))
-            if dw >= thr:
+            A, B = segments[sa], segments[sb]
+            dw = float(np.linalg.norm(A.ends_world[ea] - B.ends_world[eb]))
+            gap = max(0.0, dw - radius(A, ea) - radius(B, eb))
+            if gap >= thr:
                 continue
-            de = float(np.linalg.norm(segments[sa].ends_eig[ea] - segments[sb].ends_eig[eb]) * np.sqrt(n_nodes))
-            conns.append(EndConnection(ChainEnd(sa, ea), ChainEnd(sb, eb), float(np.exp(-0.5 * (dw / sigma) ** 2)),
-                                       dw, de))
+            de = float(np.linalg.norm(A.ends_eig[ea] - B.ends_eig[eb]) * np.sqrt(n_nodes))
+            conns.append(EndConnection(ChainEnd(sa, ea), ChainEnd(sb, eb), float(np.exp(-0.5 * (gap / sigma) ** 2)),
+                                       dw, de, gap))
     conns.sort(key=lambda c: -c.probability)
     return EndGraph(tuple(conns), tuple(s.seg_type == 2 for s in segments))
-

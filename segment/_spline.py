@@ -130,10 +130,14 @@ def _start_directions(Z, x0_node, cluster, p: SegmentParams):
     sep = np.degrees(np.arccos(cosang))
     if frac.min() >= p.type2_min_fraction and sep >= p.type2_min_angle_deg:
         out = []
+        lins = []
         for g in range(2):
             u = _unit(c[g, 0] * ua + c[g, 1] * ub)
             out.append((u, cluster[lab == g]))
-        return lin, out
+            # each arm of the V must be 1-D on its own (the V as a whole is not)
+            sg = np.linalg.svd(D[lab == g], compute_uv=False)
+            lins.append(float(sg[0] ** 2 / max(np.sum(sg**2), 1e-300)))
+        return min(lins), out
     u = _unit(ua * np.sign(np.sum(D @ ua)) if np.sum(D @ ua) != 0 else ua)
     del ang
     return lin, [(u, cluster)]

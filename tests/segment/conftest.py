@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 
-
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def synth_body(pose: str, voxel_size_m: float = 0.02, subject: int | None = None):
     """(node_index (n,3) int64, points_world (n,3), labels (n,) uint8) of a voxelised synth body."""
     import synth

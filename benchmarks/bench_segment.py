@@ -1,0 +1,157 @@
+"""Benchmark: the segment stage's graph and eigen solve against scipy eigsh and scikit-learn.
+
+Bodies are ``synth`` mannequins (default subject, star pose) voxelised at the
+voxel sizes that give about 20k, 60k and 200k voxels. Per size it prints:
+
+* graph building (``segment.build_graph``, 26-connectivity) in ms;
+* ``segment.laplacian_eigenmap`` (auto: LOBPCG + AMG with a coarse-level start
+  above ``arpack_max_nodes``), its max residual ``||L y - lambda y||`` and the
+  acceptance tolerance ``residual_tol * lambda_d``;
+* scipy ``eigsh`` shift-invert on the same L (the ARPACK path), at ARPACK
+  ``tol`` 1e-3 (loosest that still meets the tolerance; the residual is
+  printed);
+* scikit-learn ``SpectralEmbedding`` (precomputed affinity, ARPACK) on the
+  same adjacency; it solves the normalised Laplacian, so its residual is the
+  one of that problem, printed beside it;
+* the speed-up of ours against both.
+
+Then the whole segmentation (``segment_nodes``) of bodies at 2 cm voxels, with
+its time split and the purity of each chain against synth's labels.
+
+    python benchmarks/bench_segment.py            # 20k, 60k, 200k and the 2 cm bodies
+    python benchmarks/bench_segment.py --quick    # 20k and 60k only, fewer poses
+    python benchmarks/bench_segment.py --no-baselines --sizes 20000
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+import scipy.sparse.linalg as sla
+
+os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+
+import synth
+from segment import (
+    SegmentParams,
+    build_graph,
+    eigen_residuals,
+    laplacian,
+    laplacian_eigenmap,
+    segment_nodes,
+)
+from segment._eigen import blas_threads
+
+VOXELS_AT_2CM = 7400  # about, for the default subject
+
+
+def body_nodes(pose: str, voxel_size_m: float):
+    body = synth.pose_body(synth.default_subject(), pose)
+    origin, occ, lab = synth.voxelize_body(body, voxel_size_m)
+    idx = np.argwhere(occ).astype(np.int64)
+    return idx, origin + voxel_size_m * idx, lab[occ]
+
+
+def timed(fn, *a, **kw):
+    t = time.perf_counter()
+    out = fn(*a, **kw)
+    return out, time.perf_counter() - t
+
+
+def bench_size(target: int, baselines: bool, d: int):
+    vs = 0.02 * (VOXELS_AT_2CM / target) ** (1 / 3)
+    idx, _, _ = body_nodes("star", vs)
+    n = idx.shape[0]
+    W, t_graph = timed(build_graph, idx, 26)
+    p = SegmentParams(n_dims=d)
+    (Y, lam, info), t_ours = timed(laplacian_eigenmap, W, d, p)
+    L = laplacian(W)
+    row = {"n": n, "voxel_m": vs, "graph_s": t_graph, "ours_s": t_ours, "ours_res": float(info["residuals"].max()),
+           "tol_abs": float(info["tol_abs"]), "solver": info["solver"], "iters": info.get("iterations")}
+    if baselines:
+        with blas_threads(p):  # the same BLAS threads as ours
+            row.update(_baselines(W, L, d, p))
+    return row
+
+
+def _baselines(W, L, d, p):
+    n = W.shape[0]
+    row = {}
+    if True:
+        sigma = -1e-3 * float(L.diagonal().max())
+        (vals, vecs), t_arp = timed(sla.eigsh, L, k=d + 1, sigma=sigma, which="LM", tol=1e-3,
+                                    v0=np.random.default_rng(0).standard_normal(n))
+        order = np.argsort(vals)[1:]
+        res = eigen_residuals(L, vecs[:, order], vals[order])
+        row.update(eigsh_s=t_arp, eigsh_res=float(res.max()))
+        from sklearn.manifold import SpectralEmbedding
+
+        se = SpectralEmbedding(n_components=d, affinity="precomputed", eigen_solver="arpack", random_state=0)
+        emb, t_sk = timed(se.fit_transform, W)
+        deg = np.asarray(W.sum(axis=1)).ravel()
+        dh = 1 / np.sqrt(deg)
+        Lsym = (laplacian(W).multiply(dh[:, None]).multiply(dh[None, :])).tocsr()
+        V = emb * np.sqrt(deg)[:, None]  # undo sklearn's D^-1/2 scaling
+        V /= np.linalg.norm(V, axis=0)
+        mu = np.sum(V * (Lsym @ V), axis=0)
+        row.update(sklearn_s=t_sk, sklearn_res=float(np.linalg.norm(Lsym @ V - V * mu, axis=0).max()),
+                   sklearn_tol=float(p.residual_tol * mu.max()))
+    return row
+
+
+def bench_bodies(poses, repeats: int):
+    rows = []
+    for pose in poses:
+        idx, pts, lab = body_nodes(pose, 0.02)
+        best = None
+        for _ in range(repeats):
+            seg, t = timed(segment_nodes, idx, pts)
+            if best is None or t < best[1]:
+                best = (seg, t)
+        seg, t = best
+        pur = []
+        for s in seg.segments:
+            c = np.bincount(lab[s.nodes], minlength=7)
+            pur.append((int(np.argmax(c)), c.max() / c.sum()))
+        rows.append((pose, idx.shape[0], t, seg.info["timings_s"], len(seg.segments), pur))
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="20k and 60k voxels, three poses")
+    ap.add_argument("--sizes", type=int, nargs="*", default=None, help="target voxel counts")
+    ap.add_argument("--no-baselines", action="store_true", help="skip scipy eigsh and scikit-learn")
+    ap.add_argument("--repeats", type=int, default=2, help="repeats of the whole segmentation (best kept)")
+    ap.add_argument("--dims", type=int, default=SegmentParams().n_dims)
+    args = ap.parse_args(argv)
+    sizes = args.sizes if args.sizes is not None else ([20000, 60000] if args.quick else [20000, 60000, 200000])
+    print(f"segment benchmark: d = {args.dims}, 26-connectivity, residual_tol = {SegmentParams().residual_tol}")
+    print(f"{'voxels':>8} {'graph ms':>9} {'ours s':>8} {'solver':>7} {'resid':>9} {'tol':>9} "
+          f"{'eigsh s':>8} {'resid':>9} {'sklearn s':>9} {'resid':>9} {'tol':>9} {'x eigsh':>8} {'x sklearn':>9}")
+    for target in sizes:
+        r = bench_size(target, not args.no_baselines, args.dims)
+        line = (f"{r['n']:8d} {1e3 * r['graph_s']:9.1f} {r['ours_s']:8.2f} {r['solver']:>7} {r['ours_res']:9.2e} "
+                f"{r['tol_abs']:9.2e}")
+        if "eigsh_s" in r:
+            line += (f" {r['eigsh_s']:8.2f} {r['eigsh_res']:9.2e} {r['sklearn_s']:9.2f} {r['sklearn_res']:9.2e}"
+                     f" {r['sklearn_tol']:9.2e} {r['eigsh_s'] / r['ours_s']:8.1f} {r['sklearn_s'] / r['ours_s']:9.1f}")
+        print(line, flush=True)
+    poses = ["t_pose", "star", "hands_on_hips"] if args.quick else [
+        "t_pose", "a_pose", "star", "reach_up", "walk", "run", "hands_on_hips", "arms_at_sides", "arms_crossed"]
+    print("\nwhole segmentation at 2 cm voxels (best of repeats); purity = majority-label fraction per chain")
+    print(f"{'pose':>14} {'voxels':>7} {'total s':>8} {'graph':>6} {'eigen':>6} {'grow':>6} {'segs':>6} {'segs':>5}"
+          "  chains (label:purity; 1 trunk 2 head 3/4 arms 5/6 legs)")
+    for pose, n, t, tm, ns, pur in bench_bodies(poses, args.repeats):
+        chains = " ".join(f"{lab}:{p:.3f}" for lab, p in pur)
+        print(f"{pose:>14} {n:7d} {t:8.2f} {tm['graph']:6.2f} {tm['eigenmap']:6.2f} {tm['grow']:6.2f} "
+              f"{tm['segments']:6.2f} {ns:5d}  {chains}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
