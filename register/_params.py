@@ -104,6 +104,10 @@ class RegisterParams:
     the stature off the limb's chord: straight legs have spurious bends of a
     few centimetres in any direction."""
 
+    side_min_agreement: float = 0.6
+    """The forward cues agree when the length of their sum is at least this
+    fraction of the sum of their lengths; otherwise the call is not confident."""
+
     side_min_separation_ratio: float = 0.02
     """Left/right is confident for a pair only if the two limbs' proximal ends are
     this far apart (times stature) along the left axis."""

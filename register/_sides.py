@@ -206,7 +206,7 @@ def decide_sides(model: BodyModel, skel: dict, points: dict, stature: float,
         return res
     rename: dict[str, str] = {}
     seps = []
-    confident = agreement >= 0.6
+    confident = agreement >= params.side_min_agreement
     root = skel.get(model.root.name)
     for lname, rname in pairs:
         have_l, have_r = lname in skel, rname in skel
