@@ -86,7 +86,7 @@ def check_silhouettes(rig: Rig, silhouettes: Mapping[str, np.ndarray]) -> dict[s
                 f"silhouettes[{cam.name!r}]: mask is {m.shape[1]}x{m.shape[0]} (w x h), "
                 f"expected the camera's image size {cam.width}x{cam.height}"
             )
-        out[cam.name] = m if m.dtype == bool else m != 0
+        out[cam.name] = np.ascontiguousarray(m if m.dtype == bool else m != 0)
     return out
 
 
@@ -228,6 +228,8 @@ def camera_model(cam: Camera) -> CameraModel:
         J = np.stack([jx, jy], axis=2)  # (n, 2 out, 2 in)
         norms = np.linalg.norm(K2[None] @ J, ord=2, axis=(1, 2))
         model = CameraModel(_LIPSCHITZ_SAFETY * float(norms.max()), rho, True)
+    if len(_MODEL_CACHE) > 1024:  # many calibrations (e.g. a perturbation study): start over
+        _MODEL_CACHE.clear()
     _MODEL_CACHE[key] = model
     return model
 

@@ -270,3 +270,14 @@ def test_bounds_leave_out_cameras_whose_silhouette_is_clipped(scene_tools):
     sils = {c.name: scene_tools.ellipsoid_silhouette(c, ell) for c in near}
     res = carve_frame(near, sils, CarveParams(voxel_size_m=0.04))
     assert res.ok and "touches the image border" in res.message
+
+
+def test_masks_may_be_uint8_or_strided(mannequin_scene):
+    rig, sils = mannequin_scene
+    p = CarveParams(voxel_size_m=0.04)
+    ref = carve_frame(rig, sils, p)
+    as_u8 = {n: m.astype(np.uint8) * 255 for n, m in sils.items()}
+    strided = {n: np.repeat(m, 2, axis=1)[:, ::2] for n, m in sils.items()}
+    for masks in (as_u8, strided):
+        res = carve_frame(rig, masks, p)
+        np.testing.assert_array_equal(res.grid.occupancy, ref.grid.occupancy)
