@@ -89,7 +89,7 @@ class RegisterParams:
     10**this times less probable than the best complete candidate found is not
     completed. Candidates that far behind would show as P = 0 in the report."""
 
-    straight_limb_ratio: float = 0.012
+    straight_limb_ratio: float = 0.025
     """A limb whose curve deviates from its chord by less than this times the
     stature is straight: its bend joint (elbow, knee) falls back to the model's
     arc-length fraction."""
