@@ -46,6 +46,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ignore-distortion", action="store_true",
                    help="drop lens distortion coefficients")
     p.add_argument("--no-images", action="store_true", help="do not copy colour images")
+    p.add_argument("--preview", default=None, metavar="PNG",
+                   help="also write a contact sheet of the first frame: each camera's image with "
+                        "its silhouette outlined (default: CAPTURE/../<name>-preview.png; 'none' "
+                        "to skip)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -113,4 +117,63 @@ def run(args: argparse.Namespace) -> int:
     out = write_capture(args.out, cap, overwrite=args.overwrite, progress=progress)
     hint = meta.get("suggested_voxel_size_m")
     print(f"wrote {out}" + (f"; suggested carving voxel {hint} m (--voxel-size {hint})" if hint else ""))
+    if (args.preview or "").lower() != "none":
+        from pathlib import Path
+
+        target = Path(args.preview) if args.preview else out.parent / f"{out.name}-preview.png"
+        write_preview(target, cap.frame(0), cap.rig.names)
+        print(f"wrote {target} (silhouettes of frame {cap.frame_ids[0]} outlined in green)")
     return 0
+
+
+def write_preview(path, frame, names, max_cameras: int = 12, tile_width: int = 320) -> None:
+    """A contact sheet PNG: per camera, its image (or mask) with the silhouette outlined.
+
+    Parameters
+    ----------
+    path : path
+        PNG to write (atomically).
+    frame : capture.Frame
+    names : list of str
+        Camera names, in order; at most ``max_cameras`` are shown.
+    """
+    import os
+    import tempfile
+    from pathlib import Path
+
+    import cv2
+    import numpy as np
+
+    tiles = []
+    for name in list(names)[:max_cameras]:
+        mask = np.asarray(frame.silhouettes[name], dtype=bool)
+        img = frame.images.get(name)
+        if img is None:
+            img = np.where(mask[..., None], 160, 40).astype(np.uint8).repeat(3, axis=2)
+        img = np.ascontiguousarray(img[..., :3]).copy()
+        contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                       cv2.CHAIN_APPROX_NONE)
+        thick = max(1, round(img.shape[1] / tile_width))
+        cv2.drawContours(img, contours, -1, (0, 255, 0), thick)
+        scale = tile_width / img.shape[1]
+        img = cv2.resize(img, (tile_width, max(1, round(img.shape[0] * scale))),
+                         interpolation=cv2.INTER_AREA)
+        cv2.putText(img, name, (6, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2)
+        tiles.append(img)
+    cols = min(4, len(tiles))
+    th = max(t.shape[0] for t in tiles)
+    tiles = [np.pad(t, ((0, th - t.shape[0]), (0, 0), (0, 0))) for t in tiles]
+    tiles += [np.zeros_like(tiles[0])] * (-len(tiles) % cols)
+    rows = [np.hstack(tiles[i : i + cols]) for i in range(0, len(tiles), cols)]
+    sheet = np.vstack(rows)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        if not cv2.imwrite(tmp, sheet):
+            raise OSError(f"{path}: could not write the preview")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

@@ -115,6 +115,8 @@ def test_cli_import_and_input_untouched(pa_folder, tmp_path, capsys):
     assert sorted((p.name, p.stat().st_mtime_ns) for p in pa_folder.iterdir()) == before
     cap = read_capture(tmp_path / "cap")
     check_carves(cap)
+    sheet = cv2.imread(str(tmp_path / "cap-preview.png"))  # contact sheet: 4 + 2 tiles of 320 px
+    assert sheet is not None and sheet.shape[1] == 4 * 320 and sheet.shape[0] == 2 * 240
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
