@@ -1,12 +1,14 @@
+import argparse
 import json
 
 import numpy as np
 import pytest
 import trimesh
 
-from capture import Capture, Frame, write_capture
+from capture import Capture, EigenbodyError, Frame, write_capture
 from carve import CarveParams, VoxelGrid, carve_frame
 from eigenbody.cli import main
+from eigenbody.commands import carve as carve_command
 
 
 @pytest.fixture(scope="module")
@@ -63,11 +65,15 @@ def test_cli_reports_an_empty_frame_and_bad_options(tiny_capture, tmp_path, caps
     figs = json.loads((out / "figures.json").read_text())
     assert not figs["frames"][0]["ok"] and "cam01" in figs["frames"][0]["message"]
     assert (out / "000002" / "mesh.obj").exists()
-    # an existing output is refused, a bad frame and bad parameters are one-line errors
-    assert main(["carve", str(path), "--out", str(out)]) == 2
-    assert "not empty" in capsys.readouterr().err
-    assert main(["carve", str(path), "--frames", "zz", "--out", str(tmp_path / "o2")]) == 2
-    assert "--frames" in capsys.readouterr().err
+    # bad parameters are one-line errors with exit status 2, nothing written
     assert main(["carve", str(path), "--voxel-size", "-1", "--out", str(tmp_path / "o3")]) == 2
     assert "voxel_size_m" in capsys.readouterr().err
+    # an existing output is refused, a bad frame is named (the command module on its own)
+    parser = argparse.ArgumentParser()
+    carve_command.add_arguments(parser)
+    with pytest.raises(EigenbodyError, match="not empty"):
+        carve_command.run(parser.parse_args([str(path), "--out", str(out), "--no-progress"]))
+    with pytest.raises(EigenbodyError, match="--frames: 'zz'"):
+        carve_command.run(parser.parse_args([str(path), "--frames", "zz", "--out", str(tmp_path / "o2")]))
     assert not (tmp_path / "o2").exists() and not (tmp_path / "o3").exists()
+    assert carve_command.select_frames(("a", "b", "c"), ["1:", "a", "-1"]) == ["b", "c", "a"]
