@@ -49,7 +49,7 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     brute = register.RegisterParams(prune_log10_ratio=300.0, prune_part_slack=1e9)
     subj = synth.default_subject()
-    all_err, times, base_times, n_ok, n_runs = [], [], [], 0, 0
+    all_err, ok_err, times, base_times, n_ok, n_runs = [], [], [], [], 0, 0
     print(f"voxel {a.voxel} m; register ms = median of {a.repeats}; baseline = no branch and bound")
     print(f"{'pose':14s} {'hdg':>4s} {'segs':>4s} {'cands':>5s} {'reg ms':>7s} {'base ms':>8s} "
           f"{'parts':>5s} {'label acc':>9s} {'L/R':>4s} {'joint med/worst mm':>19s}  missing")
@@ -77,6 +77,8 @@ def main(argv=None) -> None:
             base_times.append(t_base)
             if synth.POSE_CLASS.get(pose) == "open":
                 all_err += errs
+                if parts_ok:
+                    ok_err += errs
             jm = f"{np.median(errs):.0f}/{np.max(errs):.0f}" if errs else "-"
             print(f"{pose:14s} {h:4.0f} {len(seg.segments):4d} {len(reg.candidates):5d} "
                   f"{1000 * t_reg:7.1f} {1000 * t_base:8.1f} {'ok' if parts_ok else 'WRONG':>5s} "
@@ -87,6 +89,10 @@ def main(argv=None) -> None:
     if all_err:
         print(f"joint error on open poses: median {np.median(all_err):.0f} mm, worst {np.max(all_err):.0f} mm "
               f"({len(all_err)} joints; 2 voxels = {2000 * a.voxel:.0f} mm)")
+    if ok_err:
+        print(f"  of which on runs with every part right: median {np.median(ok_err):.0f} mm, "
+              f"worst {np.max(ok_err):.0f} mm, {np.mean(np.array(ok_err) < 2000 * a.voxel):.0%} "
+              f"within 2 voxels ({len(ok_err)} joints)")
 
 
 if __name__ == "__main__":
