@@ -273,3 +273,19 @@ def test_unknown_calibration_format(pa_folder, tmp_path, capsys):
     line = cli_error(["import", str(pa_folder), "--out", str(tmp_path / "o"), "--no-progress",
                       "--calibration", str(calib)], capsys)
     assert "calib.json: unknown calibration format" in line
+
+
+def test_cli_error_from_a_real_process(pa_folder, tmp_path):
+    """The installed entry point: one line on stderr, exit status 2, no traceback."""
+    import subprocess
+    import sys
+
+    (pa_folder / "cam2.png").write_bytes(b"not an image")
+    proc = subprocess.run(
+        [sys.executable, "-m", "eigenbody", "import", str(pa_folder), "--out", str(tmp_path / "o"),
+         "--silhouette-method", "threshold", "--no-progress"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cam2.png" in lines[0] and "Traceback" not in proc.stderr
