@@ -186,11 +186,15 @@ class Pose:
     def from_dict(cls, d: Mapping, where: str = "pose") -> Pose:
         if not isinstance(d, Mapping) or "name" not in d:
             raise EigenbodyError(f"{where}: expected an object with a 'name'")
-        contacts = tuple(
-            Contact(str(c["effector"]), str(c["target"]), tuple(c["dofs"]), float(c.get("depth", 0.3)))
-            for c in d.get("contacts", [])
-        )
-        return cls(str(d["name"]), dict(d.get("angles_deg", {})), contacts)
+        try:
+            contacts = tuple(
+                Contact(str(c["effector"]), str(c["target"]), tuple(c["dofs"]), float(c.get("depth", 0.3)))
+                for c in d.get("contacts", [])
+            )
+            angles = dict(d.get("angles_deg", {}))
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise EigenbodyError(f"{where}: malformed pose {d.get('name')!r}: {exc!r}") from exc
+        return cls(str(d["name"]), angles, contacts)
 
 
 def mirror_pose(pose: Pose, name: str | None = None) -> Pose:
@@ -264,7 +268,7 @@ def _build_library() -> tuple[dict[str, Pose], dict[str, str]]:
                                  neck_flex=-15.0))
     # ------------------------------------------------------------- contact
     add("contact", "hands_on_hips",
-        _sym(shoulder_plane=-15.0, shoulder_elev=45.0, shoulder_twist=-20.0, elbow_flex=110.0),
+        _sym(shoulder_plane=-30.0, shoulder_elev=50.0, shoulder_twist=60.0, elbow_flex=90.0),
         (Contact("left_hand", "pelvis", _arm("left")), Contact("right_hand", "pelvis", _arm("right"))))
     add("contact", "arms_crossed",
         _sym(shoulder_plane=110.0, shoulder_elev=35.0, shoulder_twist=40.0, elbow_flex=115.0),

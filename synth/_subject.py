@@ -37,7 +37,8 @@ class Subject:
     hip_frac : float
         Distance between the hip joints as a fraction of stature.
     girth : float
-        Multiplier of every limb radius and trunk breadth (1 = average build).
+        Build (1 = average): trunk breadth and depth scale with it, limb radii
+        with ``girth ** 0.8``.
     kind : str
         ``"adult"`` or ``"child"`` (informative).
     seed : int or None

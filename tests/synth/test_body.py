@@ -193,6 +193,10 @@ def test_contact_poses_really_touch(subject):
         body = synth.pose_body(subject, name)
         made = body.contacts_made()
         assert made and min(made.values()) > 0.002, (name, made)
+        if name in ("hands_on_hips", "hand_on_head", "hand_on_knee", "arms_at_sides"):
+            # ... and no contact that was not asked for: the arms stay apart.
+            assert body.penetration_m("right_hand", "left_arm") < -0.05, name
+            assert body.penetration_m("left_forearm", "right_arm") < -0.05, name
 
 
 def test_open_poses_keep_hands_off_the_trunk():
