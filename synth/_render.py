@@ -28,7 +28,7 @@ __all__ = ["render", "render_solids", "render_shaded", "close_renderers", "PART_
 _ZNEAR_M, _ZFAR_M = 0.02, 200.0
 _RENDERERS: dict[tuple[int, int], object] = {}
 _MAP_CACHE: dict[tuple, tuple] = {}
-_MAX_MAPS = 64
+_MAX_MAPS = 16  # remap tables: 10 MB each at 1280x960
 
 #: Display colours of the parts (RGB, 0-255), index = part id (0 = background).
 PART_COLORS_RGB = np.array(
