@@ -22,7 +22,7 @@ def _ring_mesh(profile: np.ndarray, frame: np.ndarray, origin: np.ndarray, n_aro
     """Mesh of revolution: profile (m, 2) of (axial, radial) from pole to pole."""
     ang = np.linspace(0.0, 2 * np.pi, n_around, endpoint=False)
     ca, sa = np.cos(ang), np.sin(ang)
-    axial, radial = profile[:, 0], profile[:, 1]
+    axial = profile[:, 0]
     inner = profile[1:-1]
     m = inner.shape[0]
     ring = np.empty((m, n_around, 3))
@@ -32,7 +32,6 @@ def _ring_mesh(profile: np.ndarray, frame: np.ndarray, origin: np.ndarray, n_aro
     verts_local = np.vstack(
         [[0.0, 0.0, axial[0]], ring.reshape(-1, 3), [0.0, 0.0, axial[-1]]]
     )
-    del radial
     faces = []
     idx = np.arange(n_around)
     nxt = (idx + 1) % n_around
