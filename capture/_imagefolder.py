@@ -426,14 +426,13 @@ def open_image_folder(
     videos = {s.camera: VideoReader(s.video) for s in sources if s.video is not None}
     counts = {}
     for s in sources:
-        if s.camera in videos:
-            counts[s.camera] = len(videos[s.camera])
-        else:
-            counts[s.camera] = len(s.images) if s.images else len(s.masks)
-        if s.images and s.masks and len(s.images) != len(s.masks):
+        n = len(videos[s.camera]) if s.camera in videos else len(s.images)
+        if s.masks and (s.images or s.video) and len(s.masks) != n:
             raise EigenbodyError(
-                f"{src}: camera {s.camera!r} has {len(s.images)} images but {len(s.masks)} masks"
+                f"{src}: camera {s.camera!r} has {n} frames of pictures "
+                f"({s.video or s.images[0].parent}) but {len(s.masks)} masks"
             )
+        counts[s.camera] = n if (s.images or s.video) else len(s.masks)
     n_frames = min(counts.values())
     spec = frames if frames is not None else (rec.get("frames") if rec else None)
     chosen = parse_frames(spec, n_frames)
@@ -525,7 +524,7 @@ class _Loader:
     def _silhouette(self, name: str, index: int, img: np.ndarray | None) -> np.ndarray:
         p, s = self.params, self.sources[name]
         if p.method == "mask":
-            path = s.masks[index if len(s.masks) > 1 else 0]
+            path = s.masks[index]
             m = read_image(path)
             self._check_size(name, m, str(path), "mask")
             return mask_from_image(m, p.mask_threshold, str(path))
