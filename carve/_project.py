@@ -47,7 +47,9 @@ UNKNOWN = np.int8(0)  # ... not decided at this level
 _PIXEL_SLACK = 1e-3
 # Safety factor on the sampled Lipschitz bound of a distorting lens.
 _LIPSCHITZ_SAFETY = 1.05
-_LIPSCHITZ_GRID = 161
+_LIPSCHITZ_RADII = 257  # polar samples of the Jacobian: radii ...
+_LIPSCHITZ_ANGLES = 96  # ... and angles
+_LIPSCHITZ_BINS = 64  # radial table of the bound
 _MIN_DEPTH_M = 1e-6
 
 
@@ -170,19 +172,30 @@ class CameraModel:
 
     Attributes
     ----------
-    lipschitz_px : float
-        Upper bound of the norm of the Jacobian of normalised -> pixel
-        coordinates (distortion and ``K``) on the disc ``|x| <= rho_max``.
+    lipschitz_px : (n_bins,) float64
+        ``lipschitz_px[b]`` bounds the norm of the Jacobian of normalised ->
+        pixel coordinates (distortion and ``K``) on the disc
+        ``|x| <= rho_max * (b + 1) / n_bins``; one entry, exact, without distortion.
     rho_max : float
-        Radius in normalised coordinates within which ``lipschitz_px`` holds;
-        ``inf`` for a camera without distortion (then the bound is exact).
+        Radius in normalised coordinates covered by the table; ``inf`` for a
+        camera without distortion.
     distorted : bool
         The camera has non-zero distortion coefficients.
     """
 
-    lipschitz_px: float
+    lipschitz_px: np.ndarray
     rho_max: float
     distorted: bool
+
+    def bound(self, radius_normalised: np.ndarray) -> np.ndarray:
+        """(n,) Jacobian bound on the disc ``|x| <= radius``; ``inf`` beyond ``rho_max``."""
+        if not self.distorted:
+            return np.full(np.shape(radius_normalised), self.lipschitz_px[0])
+        n = self.lipschitz_px.size
+        b = np.ceil(np.asarray(radius_normalised) / self.rho_max * n) - 1
+        ok = np.isfinite(b) & (b < n)
+        table = np.append(self.lipschitz_px, np.inf)
+        return table[np.where(ok, np.maximum(b, 0), n).astype(np.intp)]
 
 
 _MODEL_CACHE: dict[tuple, CameraModel] = {}
@@ -192,10 +205,13 @@ def camera_model(cam: Camera) -> CameraModel:
     """Bound how far distortion and ``K`` can stretch a disc of normalised coordinates.
 
     Without distortion the map is ``K``'s linear part and its spectral norm is
-    exact. With distortion the Jacobian's norm is sampled on a
-    ``161 x 161`` grid covering 1.5 times the normalised radius of the image
-    border and multiplied by 1.05 (a smooth lens varies far less than that
-    between samples); cells reaching beyond that radius are never decided
+    exact. With distortion the Jacobian's norm is sampled on a polar grid
+    (257 radii x 96 angles) out to 1.5 times the normalised radius of the image
+    border; the bound on the disc of radius ``r`` is 1.05 times the largest
+    sample within ``r`` plus one radial step (a smooth lens varies far less
+    than that between samples), tabulated in 64 radial bins so that cells near
+    the image centre get the small bound of the centre, not the large one a
+    strong lens has far out. Cells reaching beyond the table are never decided
     coarsely, only voxel by voxel. Cached per calibration.
     """
     key = (cam.K.tobytes(), cam.dist.tobytes(), cam.width, cam.height)
@@ -204,7 +220,7 @@ def camera_model(cam: Camera) -> CameraModel:
         return hit
     K2 = cam.K[:2, :2]
     if not cam.has_distortion:
-        model = CameraModel(float(np.linalg.norm(K2, 2)), float("inf"), False)
+        model = CameraModel(np.array([np.linalg.norm(K2, 2)]), float("inf"), False)
     else:
         w, h = cam.width, cam.height
         s = np.linspace(0.0, 1.0, 33)
@@ -218,16 +234,23 @@ def camera_model(cam: Camera) -> CameraModel:
         )
         r_img = float(np.linalg.norm(cam.undistort_pixels(border), axis=1).max())
         rho = 1.5 * r_img
-        g = np.linspace(-rho, rho, _LIPSCHITZ_GRID)
-        gx, gy = np.meshgrid(g, g)
-        pts = np.stack([gx.ravel(), gy.ravel()], 1)
-        pts = pts[np.linalg.norm(pts, axis=1) <= rho * (1 + 2.0 / _LIPSCHITZ_GRID)]
+        radii = np.linspace(0.0, rho, _LIPSCHITZ_RADII)
+        angles = np.linspace(0.0, 2 * np.pi, _LIPSCHITZ_ANGLES, endpoint=False)
+        rr, aa = np.meshgrid(radii, angles, indexing="ij")
+        pts = np.stack([(rr * np.cos(aa)).ravel(), (rr * np.sin(aa)).ravel()], 1)
         eps = 1e-6 * max(rho, 1e-3)
-        jx = (cam.distort_normalized(pts + [eps, 0]) - cam.distort_normalized(pts - [eps, 0])) / (2 * eps)
-        jy = (cam.distort_normalized(pts + [0, eps]) - cam.distort_normalized(pts - [0, eps])) / (2 * eps)
+        with np.errstate(over="ignore", invalid="ignore"):
+            jx = (cam.distort_normalized(pts + [eps, 0]) - cam.distort_normalized(pts - [eps, 0])) / (2 * eps)
+            jy = (cam.distort_normalized(pts + [0, eps]) - cam.distort_normalized(pts - [0, eps])) / (2 * eps)
         J = np.stack([jx, jy], axis=2)  # (n, 2 out, 2 in)
-        norms = np.linalg.norm(K2[None] @ J, ord=2, axis=(1, 2))
-        model = CameraModel(_LIPSCHITZ_SAFETY * float(norms.max()), rho, True)
+        J = np.where(np.isfinite(J), J, np.inf)
+        norms = np.linalg.norm(np.nan_to_num(K2[None] @ J, nan=np.inf), ord=2, axis=(1, 2))
+        per_radius = norms.reshape(_LIPSCHITZ_RADII, _LIPSCHITZ_ANGLES).max(axis=1)
+        step = rho / (_LIPSCHITZ_RADII - 1)
+        edges = rho * np.arange(1, _LIPSCHITZ_BINS + 1) / _LIPSCHITZ_BINS
+        table = np.array([per_radius[radii <= e + step].max() for e in edges])
+        table = np.maximum.accumulate(_LIPSCHITZ_SAFETY * table)
+        model = CameraModel(table, rho, True)
     if len(_MODEL_CACHE) > 1024:  # many calibrations (e.g. a perturbation study): start over
         _MODEL_CACHE.clear()
     _MODEL_CACHE[key] = model
@@ -267,7 +290,7 @@ def cell_status(
     A ball of radius ``rho`` at camera-frame ``C`` with ``Z > rho`` projects
     into the disc of normalised radius ``rho |C| / (Z (Z - rho))`` around
     ``(X/Z, Y/Z)``; the lens maps it into the pixel disc of radius
-    ``lipschitz_px`` times that. Every pixel holding a point of the disc lies in
+    the Jacobian bound (:meth:`CameraModel.bound`) times that. Every pixel holding a point of the disc lies in
     the pixel square ``[floor(c - r + 0.5), floor(c + r + 0.5)]``, whose
     silhouette pixels are counted with the summed-area table.
     """
@@ -293,11 +316,14 @@ def cell_status(
     K = cam.K
     u = K[0, 0] * xd + K[0, 1] * yd + K[0, 2]
     v = K[1, 1] * yd + K[1, 2]
-    r_px = model.lipschitz_px * rn + _PIXEL_SLACK
     ok = None
     if model.distorted:
-        ok = np.isfinite(u) & np.isfinite(v) & (np.sqrt(xn * xn + yn * yn) + rn <= model.rho_max)
-        u, v, r_px = np.where(ok, u, 0.0), np.where(ok, v, 0.0), np.where(ok, r_px, 0.0)
+        lip = model.bound(np.sqrt(xn * xn + yn * yn) + rn)
+        ok = np.isfinite(u) & np.isfinite(v) & np.isfinite(lip)
+        u, v = np.where(ok, u, 0.0), np.where(ok, v, 0.0)
+        r_px = np.where(ok, lip * rn, 0.0) + _PIXEL_SLACK
+    else:
+        r_px = model.lipschitz_px[0] * rn + _PIXEL_SLACK
     # Pixel squares, as floats (only those inside the image become indices).
     lo_u, hi_u = np.floor(u - r_px + 0.5), np.floor(u + r_px + 0.5)
     lo_v, hi_v = np.floor(v - r_px + 0.5), np.floor(v + r_px + 0.5)
