@@ -67,6 +67,12 @@ class PipelineParams:
         dilate_px, erode_px, keep_largest, min_component_px, fill_holes). The
         section's extraction fields (method, thresholds, background) are used
         where silhouettes are made from images (eigenbody import).
+    min_voxel_neighbours : int
+        Before segmentation, voxels with fewer occupied 26-neighbours than
+        this are removed, repeatedly (one-voxel spurs of the visual hull,
+        which otherwise capture an eigenvector each), and the largest
+        component is kept; removed voxels take the label of the nearest
+        labelled voxel. 0 disables (the paper's method as written).
     """
 
     model: str = "human"
@@ -74,6 +80,7 @@ class PipelineParams:
     mesh: bool = True
     overlay_cameras: int = 2
     clean_silhouettes: bool = False
+    min_voxel_neighbours: int = 4
 
 
 # section name -> (module, class name). Imported lazily so that the stages'

@@ -225,7 +225,7 @@ def run_case(case: Case, config: Config, baselines: Sequence[str] = (), model=No
             t_seg = time.perf_counter() - t1
             breg = register.register(bseg, model, config["register"])
             if breg.ok:
-                _, blabels = labels_of_grid(res.grid, bseg, breg)
+                _, blabels = labels_of_grid(res.grid, bseg, breg, res.pruned)
             else:
                 blabels = np.zeros(len(res.points_world), np.uint8)
             bfs = score_frame(res.points_world, blabels, breg if breg.ok else None, frame.truth)

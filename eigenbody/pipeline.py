@@ -80,6 +80,10 @@ class FrameResult:
     labels : (n,) uint8
         Part id of each carved voxel (0 = unassigned), same order.
     timings_s : dict stage -> seconds
+    pruned : (nx, ny, nz) bool or None
+        Carved voxels removed as spurs before segmentation
+        (``PipelineParams.min_voxel_neighbours``); they take the label of the
+        nearest labelled voxel.
     """
 
     frame_id: str
@@ -92,9 +96,11 @@ class FrameResult:
     points_world: np.ndarray
     labels: np.ndarray
     timings_s: dict = field(default_factory=dict)
+    pruned: np.ndarray | None = None
 
     @property
     def grid(self):
+        """The carved grid (every score and output is on its voxels)."""
         return self.carve.grid if self.carve is not None else None
 
 
@@ -114,13 +120,67 @@ def load_model(name_or_path: str):
         ) from exc
 
 
-def labels_of_grid(grid, segmentation, registration) -> tuple[np.ndarray, np.ndarray]:
-    """The label volume (nx, ny, nz) uint8 and the (n,) labels of the occupied voxels."""
+def labels_of_grid(grid, segmentation, registration, pruned: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The label volume (nx, ny, nz) uint8 and the (n,) labels of the occupied voxels.
+
+    ``pruned`` voxels (spurs removed before segmentation) take the label of
+    the nearest labelled voxel, so that every carved voxel is labelled as a
+    user expects; other voxels the segmentation did not process stay 0.
+    """
+    from scipy import ndimage
+
     import register
 
     volume = np.asarray(register.label_volume(grid, segmentation, registration), np.uint8)
+    if pruned is not None and pruned.any() and volume.any():
+        _, nearest = ndimage.distance_transform_edt(volume == 0, return_indices=True)
+        src = tuple(n[pruned] for n in nearest)
+        volume[pruned] = volume[src]
     idx = grid.occupied_indices()
     return volume, volume[idx[:, 0], idx[:, 1], idx[:, 2]]
+
+
+def prune_spurs(occupancy: np.ndarray, min_neighbours: int, max_rounds: int = 10) -> np.ndarray:
+    """Remove one-voxel spurs: voxels with fewer than ``min_neighbours`` of 26 neighbours.
+
+    Repeated until nothing changes (at most ``max_rounds``), then the largest
+    26-connected component is kept. Visual hulls grow thin "whiskers" (single
+    columns of voxels where the silhouette cones leave a sliver); each is a
+    free-ended 1-D chain that gets a Laplacian eigenvector of its own with a
+    huge amplitude at its tip, which hides the body's real chains from the
+    spline growing (docs/evaluation.md, "Departures").
+
+    Parameters
+    ----------
+    occupancy : (nx, ny, nz) bool
+    min_neighbours : int
+        0 disables.
+
+    Returns
+    -------
+    (nx, ny, nz) bool
+        The pruned occupancy (a subset of the input).
+    """
+    from scipy import ndimage
+
+    occ = np.asarray(occupancy, bool).copy()
+    if min_neighbours <= 0 or not occ.any():
+        return occ
+    k = np.ones((3, 3, 3), np.int16)
+    k[1, 1, 1] = 0
+    for _ in range(max_rounds):
+        n = ndimage.convolve(occ.astype(np.int16), k, mode="constant")
+        drop = occ & (n < min_neighbours)
+        if not drop.any():
+            break
+        occ[drop] = False
+    lab, nc = ndimage.label(occ, np.ones((3, 3, 3)))
+    if nc > 1:
+        sizes = np.bincount(lab.ravel())
+        sizes[0] = 0
+        occ = lab == int(np.argmax(sizes))
+    return occ
 
 
 def run_frame(rig: Rig, frame: Frame, config: Config | None = None, model=None) -> FrameResult:
@@ -169,21 +229,31 @@ def run_frame(rig: Rig, frame: Frame, config: Config | None = None, model=None) 
                            None, pts, empty, timings)
 
     t0 = time.perf_counter()
-    seg = segment.segment_grid(grid, config["segment"])
+    pruned = None
+    seg_grid = grid
+    min_nb = config["pipeline"].min_voxel_neighbours
+    if min_nb > 0:
+        kept = prune_spurs(grid.occupancy, min_nb)
+        pruned = grid.occupancy & ~kept
+        if pruned.any() and kept.any():
+            seg_grid = carve.VoxelGrid(grid.origin_m, grid.voxel_size_m, kept)
+        timings["prune"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    seg = segment.segment_grid(seg_grid, config["segment"])
     timings["segment"] = time.perf_counter() - t0
     if not seg.ok:
         return FrameResult(frame.frame_id, False, "segment", f"segment: {seg.message}", cres, seg,
-                           None, pts, empty, timings)
+                           None, pts, empty, timings, pruned)
 
     t0 = time.perf_counter()
     reg = register.register(seg, model, config["register"])
     timings["register"] = time.perf_counter() - t0
     if not reg.ok:
         return FrameResult(frame.frame_id, False, "register", f"register: {reg.message}", cres,
-                           seg, reg, pts, empty, timings)
-    _, labels = labels_of_grid(grid, seg, reg)
+                           seg, reg, pts, empty, timings, pruned)
+    _, labels = labels_of_grid(grid, seg, reg, pruned)
     return FrameResult(frame.frame_id, True, "done", reg.message, cres, seg, reg, pts, labels,
-                       timings)
+                       timings, pruned)
 
 
 # ------------------------------------------------------------------ outputs
@@ -229,6 +299,7 @@ def frame_summary(result: FrameResult, score=None) -> dict:
         "stage": result.stage,
         "message": result.message,
         "timings_s": dict(result.timings_s),
+        "pruned_voxels": int(result.pruned.sum()) if result.pruned is not None else 0,
     }
     if c is not None:
         fig = c.figures()
@@ -285,7 +356,7 @@ def write_frame_outputs(result: FrameResult, rig: Rig, frame: Frame, out_dir: Pa
     title = f"frame {result.frame_id}: {result.stage if not result.ok else 'registered'}"
     if grid is not None:
         if result.ok:
-            volume, _ = labels_of_grid(grid, seg, reg)
+            volume, _ = labels_of_grid(grid, seg, reg, result.pruned)
         else:
             volume = np.zeros(grid.shape, np.uint8)
         np.savez_compressed(
@@ -322,7 +393,9 @@ def write_frame_outputs(result: FrameResult, rig: Rig, frame: Frame, out_dir: Pa
                     truth_j = None
             report.plot_skeleton_overlay(
                 rig, frame, skel, reg.joints_world, out_dir / "skeleton_cameras.png",
-                cameras=report.default_overlay_cameras(rig, p.overlay_cameras),
+                cameras=report.default_overlay_cameras(
+                    rig, p.overlay_cameras, fwd,
+                    reg.joints_world.get("pelvis", np.mean(result.points_world, axis=0))),
                 truth_joints_world=truth_j, title=title,
             )
         if seg is not None and seg.n_nodes > 0:

@@ -201,8 +201,7 @@ def plot_skeleton_overlay(
     path : path
         PNG to write.
     cameras : sequence of str, optional
-        Cameras to draw (default: two roughly opposite ones... the first and
-        the one a quarter of the rig later).
+        Cameras to draw (default: ``default_overlay_cameras(rig, 2)``).
     truth_joints_world : mapping, optional
         Truth joints, drawn as white crosses.
     """
@@ -255,11 +254,37 @@ def plot_skeleton_overlay(
     return path
 
 
-def default_overlay_cameras(rig, n: int) -> list[str]:
-    """``n`` cameras spread evenly over the rig's order (the first, then every len/n)."""
+def default_overlay_cameras(rig, n: int, forward_world: np.ndarray | None = None,
+                            centre_world: np.ndarray | None = None) -> list[str]:
+    """``n`` cameras to draw the skeleton on.
+
+    With the subject's ``forward_world`` and position ``centre_world``: the
+    camera most in front of the subject, then the one most to its side
+    (then the ones nearest to evenly spaced bearings). Otherwise ``n``
+    cameras spread evenly over the rig's order.
+    """
     names = list(rig.names)
     n = max(1, min(n, len(names)))
-    return [names[(i * len(names)) // n] for i in range(n)]
+    if forward_world is None or centre_world is None:
+        return [names[(i * len(names)) // n] for i in range(n)]
+    fwd = np.asarray(forward_world, float)
+    side = np.cross([0.0, 0.0, 1.0], fwd)
+    bearings = []
+    for cam in rig:
+        d = np.asarray(cam.center_world, float) - np.asarray(centre_world, float)
+        bearings.append(np.arctan2(d @ side, d @ fwd))  # 0 = straight in front
+    bearings = np.asarray(bearings)
+    wanted = [0.0, np.pi / 2] + [2 * np.pi * k / n for k in range(2, n)]
+    out: list[str] = []
+    for w in wanted[:n]:
+        diff = np.abs(np.angle(np.exp(1j * (bearings - w))))
+        if w == np.pi / 2:  # either side will do
+            diff = np.minimum(diff, np.abs(np.angle(np.exp(1j * (bearings + w)))))
+        for i in np.argsort(diff):
+            if names[i] not in out:
+                out.append(names[i])
+                break
+    return out
 
 
 # ------------------------------------------------------------------ tables
