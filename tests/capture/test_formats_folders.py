@@ -289,3 +289,43 @@ def test_cli_error_from_a_real_process(pa_folder, tmp_path):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "cam2.png" in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_thu_layout_with_a_camera_missing_from_the_calibration(tmp_path, capsys):
+    """A THU-style folder (recipe detected): 4 images and masks, 3 calibrated cameras."""
+    from capture.formats import write_thu_calib
+
+    rng = np.random.default_rng(0)
+    rig = ring(4)
+    d = tmp_path / "thu"
+    (d / "images").mkdir(parents=True)
+    (d / "silhouettes").mkdir()
+    for i, cam in enumerate(rig):
+        cv2.imwrite(str(d / "images" / f"lkB_{i + 1:05d}.png"), photo(cam, rng))
+        cv2.imwrite(str(d / "silhouettes" / f"lkB_000{i}_segmented.png"),
+                    np.repeat(sphere_mask(cam)[..., None], 3, 2).astype(np.uint8) * 255)
+    write_thu_calib(d / "CalibParamsB.txt", Rig(rig.cameras[:3]))
+    line = cli_error(["import", str(d), "--out", str(tmp_path / "o"), "--no-progress",
+                      "--units", "m", "--up", "+z"], capsys)
+    assert "CalibParamsB.txt" in line and "lkB_00004.png" in line and "missing" in line
+    write_thu_calib(d / "CalibParamsB.txt", rig)  # complete: imports and carves
+    cap = open_image_folder(d, calibration_options={"units": "m", "up": "+z"})
+    assert cap.metadata["provenance"]["recipe"] == "thu-20cam-dress"
+    check_carves(cap)
+
+
+def test_masks_not_matching_the_frames(tmp_path):
+    rng = np.random.default_rng(0)
+    rig = ring(3)
+    d = tmp_path / "m"
+    write_easymocap(d, rig)
+    for cam in rig:
+        (d / "images" / cam.name).mkdir(parents=True)
+        (d / "silhouettes" / cam.name).mkdir(parents=True)
+        for k in range(3):
+            cv2.imwrite(str(d / "images" / cam.name / f"{k:06d}.png"), photo(cam, rng))
+        for k in range(2 if cam.name == "cam2" else 3):
+            cv2.imwrite(str(d / "silhouettes" / cam.name / f"{k:06d}.png"),
+                        sphere_mask(cam).astype(np.uint8) * 255)
+    with pytest.raises(EigenbodyError, match="'cam2' has 3 frames of pictures .* but 2 masks"):
+        open_image_folder(d)
