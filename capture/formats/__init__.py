@@ -84,7 +84,7 @@ def _detect_file(p: Path) -> str | None:
     name = p.name.lower()
     if name in ("cameras.txt", "cameras.bin", "images.txt", "images.bin"):
         return "colmap"
-    if name in ("intri.yml", "extri.yml", "intri.yaml", "extri.yaml"):
+    if name in ("intri.yml", "extri.yml", "intri.yaml", "extri.yaml", "intri.xml", "extri.xml"):
         return "easymocap"
     if name.endswith("_par.txt"):
         return "middlebury"
@@ -129,7 +129,7 @@ def detect_calibration_format(path: str | os.PathLike) -> tuple[str, Path]:
     for cand in (p, p / "sparse" / "0", p / "sparse"):
         if (cand / "cameras.txt").is_file() or (cand / "cameras.bin").is_file():
             return "colmap", cand
-    if (p / "intri.yml").is_file() or (p / "extri.yml").is_file():
+    if any((p / f"intri{e}").is_file() for e in (".yml", ".yaml", ".xml")):
         return "easymocap", p
     found = [f for f in sorted(p.iterdir()) if f.is_file()]
     thu = [f for f in found if _detect_file(f) == "thu"]

@@ -80,8 +80,14 @@ def _rotation(vec: np.ndarray, path: Path, key: str) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ EasyMocap
+EASYMOCAP_EXTS = (".yml", ".yaml", ".xml")
+
+
 def _intri_extri(path: Path) -> tuple[Path, Path]:
     if path.is_dir():
+        for ext in EASYMOCAP_EXTS:
+            if (path / f"intri{ext}").is_file():
+                return path / f"intri{ext}", path / f"extri{ext}"
         return path / "intri.yml", path / "extri.yml"
     if path.name.startswith("intri"):
         return path, path.with_name(path.name.replace("intri", "extri", 1))
@@ -104,7 +110,7 @@ def read_easymocap(
     Parameters
     ----------
     path : path
-        The folder holding both files, or either file.
+        The folder holding both files (``.yml``, ``.yaml`` or ``.xml``), or either file.
     units, scale_to_m : default metres
     up : default ``'+z'``
     image_sizes : (width, height) or mapping name -> (width, height), optional
@@ -160,11 +166,14 @@ def _fs_write(path: Path):
     return cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
 
 
-def write_easymocap(path: str | os.PathLike, rig: Rig | Calibration) -> Path:
+def write_easymocap(path: str | os.PathLike, rig: Rig | Calibration, ext: str = ".yml") -> Path:
     """Write ``intri.yml`` and ``extri.yml`` (with ``H_``/``W_`` sizes) into folder ``path``.
 
     A Rig is written in our frame (metres, +z up); a Calibration in its file's frame.
+    ``ext='.xml'`` writes OpenCV XML instead of YAML.
     """
+    if ext not in EASYMOCAP_EXTS:
+        raise EigenbodyError(f"{path}: ext must be one of {', '.join(EASYMOCAP_EXTS)}, got {ext!r}")
     import cv2
 
     from .._atomic import atomic_output_dir
@@ -173,7 +182,7 @@ def write_easymocap(path: str | os.PathLike, rig: Rig | Calibration) -> Path:
         RawCamera(c.name, c.K, c.dist, c.R, c.t, (c.width, c.height)) for c in rig
     ]
     with atomic_output_dir(path, overwrite=True) as tmp:
-        fi, fe = _fs_write(tmp / "intri.yml"), _fs_write(tmp / "extri.yml")
+        fi, fe = _fs_write(tmp / f"intri{ext}"), _fs_write(tmp / f"extri{ext}")
         for fs in (fi, fe):
             fs.startWriteStruct("names", cv2.FileNode_SEQ)
             for c in cams:

@@ -125,6 +125,14 @@ def test_easymocap_round_trip(tmp_path):
     assert read_calibration(tmp_path / "calib" / "extri.yml").rig.names == rig.names
 
 
+def test_easymocap_as_opencv_xml(tmp_path):
+    rig = ring_rig(3, dist="opencv")
+    write_easymocap(tmp_path / "x", rig, ext=".xml")
+    assert (tmp_path / "x" / "intri.xml").read_text().startswith("<?xml")
+    assert detect_calibration_format(tmp_path / "x")[0] == "easymocap"
+    assert_same_rig(rig, read_calibration(tmp_path / "x").rig)
+
+
 def test_easymocap_camera_without_extrinsics(tmp_path):
     write_easymocap(tmp_path / "c", ring_rig(3))
     p = tmp_path / "c" / "extri.yml"
