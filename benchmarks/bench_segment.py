@@ -121,6 +121,65 @@ def bench_bodies(poses, repeats: int):
     return rows
 
 
+PAPER_AS_WRITTEN = dict(  # the departures switched off (docs/segment.md)
+    grow_on_graph=False, end_error_relative_threshold=0.0, end_trim_fraction=1e9, max_chain_spread=np.inf,
+    min_segment_fraction=0.0, remainder_segments=False, start_norm_fraction=0.0, max_segments=12,
+)
+VARIANTS = {
+    "paper": PAPER_AS_WRITTEN,
+    "no_graph_frontier": dict(grow_on_graph=False),
+    "absolute_end_test_only": dict(end_error_relative_threshold=0.0, end_trim_fraction=1e9),
+    "no_1d_acceptance": dict(max_chain_spread=np.inf, min_segment_fraction=0.0, max_segments=12),
+    "ours": {},
+}
+
+
+def _purities(seg, lab):
+    out = []
+    for s in seg.segments:
+        c = np.bincount(lab[s.nodes], minlength=7)
+        out.append((int(np.argmax(c)), c.max() / c.sum(), s.nodes.size))
+    return out
+
+
+def figures(folder: str) -> None:
+    """The pictures of docs/segment.md, and the before/after table of each departure."""
+    from segment import plot_eigenspace, plot_segments_3d
+
+    os.makedirs(folder, exist_ok=True)
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests", "segment"))
+    from conftest import paper_2d_example
+
+    idx, lab2 = paper_2d_example()
+    seg = segment_nodes(idx, idx.astype(float))
+    plot_segments_3d(seg, os.path.join(folder, "2d_segments.png"), title="2-D example: segments and skeleton curves")
+    plot_eigenspace(seg, os.path.join(folder, "2d_eigenspace.png"), title="2-D example: eigenspace by segment")
+    print("2-D example:", seg.message)
+    print("   ", " ".join(f"{lab}:{p:.3f}({m})" for lab, p, m in _purities(seg, lab2)))
+    print("\nbefore/after per departure (label:purity(size) per chain; 1 trunk 2 head 3/4 arms 5/6 legs)")
+    for pose in ("t_pose", "star", "hands_on_hips"):
+        idx, pts, lab = body_nodes(pose, 0.02)
+        for name, kw in VARIANTS.items():
+            seg = segment_nodes(idx, pts, SegmentParams(**kw))
+            pur = _purities(seg, lab)
+            print(f"{pose:>14} {name:>24}: {len(seg.segments):2d} segs  "
+                  + " ".join(f"{lb}:{p:.2f}({m})" for lb, p, m in pur), flush=True)
+            if name in ("paper", "ours") or pose == "t_pose":
+                plot_segments_3d(seg, os.path.join(folder, f"{pose}_{name}_3d.png"),
+                                 title=f"{pose}, {name}: {len(seg.segments)} segments")
+            if name == "ours":
+                plot_eigenspace(seg, os.path.join(folder, f"{pose}_eigenspace.png"),
+                                title=f"{pose}: eigenspace coloured by segment")
+                plot_eigenspace(seg, os.path.join(folder, f"{pose}_eigenspace_truth.png"), labels=lab,
+                                title=f"{pose}: eigenspace coloured by truth (1 trunk 2 head 3/4 arms 5/6 legs)")
+        if pose == "hands_on_hips":
+            big = max(seg.segments, key=lambda s: s.nodes.size)
+            rest = segment_nodes(idx[big.nodes], pts[big.nodes])
+            plot_eigenspace(rest, os.path.join(folder, "hands_on_hips_remainder_eigenspace_truth.png"),
+                            labels=lab[big.nodes],
+                            title="hands_on_hips: the remainder re-embedded (own eigenmap), truth colours")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="20k and 60k voxels, three poses")
@@ -128,7 +187,11 @@ def main(argv=None) -> int:
     ap.add_argument("--no-baselines", action="store_true", help="skip scipy eigsh and scikit-learn")
     ap.add_argument("--repeats", type=int, default=2, help="repeats of the whole segmentation (best kept)")
     ap.add_argument("--dims", type=int, default=SegmentParams().n_dims)
+    ap.add_argument("--figures", metavar="DIR", help="write the docs/segment.md pictures and the before/after table")
     args = ap.parse_args(argv)
+    if args.figures:
+        figures(args.figures)
+        return 0
     sizes = args.sizes if args.sizes is not None else ([20000, 60000] if args.quick else [20000, 60000, 200000])
     print(f"segment benchmark: d = {args.dims}, 26-connectivity, residual_tol = {SegmentParams().residual_tol}")
     print(f"{'voxels':>8} {'graph ms':>9} {'ours s':>8} {'solver':>7} {'resid':>9} {'tol':>9} "

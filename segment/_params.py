@@ -22,9 +22,7 @@ class SegmentParams:
     connectivity: int = 26
     """Grid neighbourhood: 6, 18 or 26 in 3-D (faces, +edges, +corners); 4 or 8 in 2-D."""
     weights: str = "unit"
-    """Edge weights: ``"unit"`` (W_ij = 1, the paper) or ``"distance"`` (W_ij = 1 / |i - j|)."""
-    min_component_nodes: int = 20
-    """Components smaller than this are dropped silently (counted in ``dropped_components``)."""
+    """Edge weights: ``"unit"`` (W_ij = 1, the paper) or ``"distance"`` (1 / centre distance in node spacings)."""
 
     # --- Laplacian eigenmap --------------------------------------------------------
     n_dims: int = 6
@@ -48,7 +46,7 @@ class SegmentParams:
     amg_shift: float = 1e-4
     """Diagonal shift (relative to max D_ii) making L positive definite for the AMG preconditioner."""
     coarse_start: bool = True
-    """Start LOBPCG from the eigenvectors of a 2x coarser grid prolongated to the nodes."""
+    """Start LOBPCG from the eigenvectors of the first AMG aggregation level (Galerkin problem), prolongated."""
     coarse_min_nodes: int = 20000
     """Use the coarse-grid start only for graphs of at least this many nodes."""
     extra_vectors: int = 2
@@ -83,13 +81,13 @@ class SegmentParams:
     type2_min_angle_deg: float = 60.0
     """... and the two half-clusters' directions differ by at least this angle (a V, not a line)."""
     end_error_threshold: float = 0.02
-    """Stop growing when the new nodes' mean spline residual exceeds this (scaled eigenspace units)."""
-    end_trim_fraction: float = 0.3
+    """Stop growing when the new nodes' mean residual from the end spline exceeds this (scaled eigenspace units)."""
+    end_error_relative_threshold: float = 0.01
+    """... and (both must hold) the end error divided by the t-extent of the end window exceeds this (0: the paper's test alone)."""
+    end_trim_fraction: float = 0.5
     """After stopping, drop trailing steps whose end error exceeded this fraction of the threshold (junction onset)."""
     end_trim_factor: float = 3.0
     """... and exceeded this multiple of the chain's median step error."""
-    end_error_relative_threshold: float = 0.01
-    """... and the end error divided by the t-extent of the end window exceeds this (0: the paper's test alone)."""
     end_error_mode: str = "refit"
     """``"refit"``: residual of the new nodes from the spline refitted with them; ``"predict"``: from the spline before."""
     smoothing_lam: float | None = 1e-4

@@ -11,9 +11,9 @@ OPEN_POSES = ["t_pose", "a_pose", "star", "reach_up"]
 LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
 # The trunk keeps the top of each thigh: the leg chains stop where the thighs
 # touch each other (a junction in eigenspace), about 15 cm below synth's hip
-# joints, which bound the truth labels. Measured trunk purity 0.856-0.887 on
+# joints, which bound the truth labels. Measured trunk purity 0.89-0.92 on
 # these poses (docs/segment.md); the 0.95 is not reached for the trunk.
-TRUNK_PURITY_FLOOR = 0.84
+TRUNK_PURITY_FLOOR = 0.87
 
 
 def _same_partition(a, b, min_overlap=0.99):
@@ -79,6 +79,21 @@ def test_contact_pose_separates_the_arms(shapes):
     table = shapes.purity_table(seg, lab)
     arms = [t for t in table if t[2] in (3, 4) and t[3] >= 0.9]
     assert len(arms) == 2, table
+
+
+def test_loop_back_contact_separates_the_arms(shapes):
+    # hands on hips: each arm touches the trunk at both ends, a loop-back; the
+    # paper grows it from its middle as a Type 2 segment
+    idx, pts, lab = shapes.synth_body("hands_on_hips")
+    seg = segment_nodes(idx, pts)
+    assert seg.ok, seg.message
+    table = shapes.purity_table(seg, lab)
+    for arm in (3, 4):
+        mine = [t for t in table if t[2] == arm]
+        assert len(mine) == 1, table
+        sid, size, _, purity = mine[0]
+        assert purity >= 0.95 and size >= 0.6 * np.sum(lab == arm), table
+        assert seg.segments[sid].seg_type == 2 and seg.end_graph.breakable[sid]
 
 
 def test_contact_pose_still_finds_the_head(shapes):
