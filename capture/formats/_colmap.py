@@ -73,7 +73,7 @@ def read_colmap(
     *,
     units: str | None = None,
     scale_to_m: float | None = None,
-    up="infer",
+    up=None,
     ignore_distortion: bool = False,
 ) -> Calibration:
     """Read a COLMAP sparse model (``cameras``, ``images``: text or binary).

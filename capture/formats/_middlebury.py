@@ -46,7 +46,7 @@ def read_middlebury_par(
     *,
     units: str | None = None,
     scale_to_m: float | None = None,
-    up="infer",
+    up=None,
     image_sizes=None,
 ) -> Calibration:
     """Read a Middlebury ``_par.txt`` file.

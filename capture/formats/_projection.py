@@ -87,7 +87,7 @@ def read_projection_matrices(
     *,
     units: str | None = None,
     scale_to_m: float | None = None,
-    up="infer",
+    up=None,
     image_sizes=None,
 ) -> Calibration:
     """Read one 3x4 projection matrix a file; the camera is named after the file stem.

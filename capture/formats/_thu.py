@@ -39,7 +39,7 @@ def read_thu_calib(
     *,
     units: str | None = None,
     scale_to_m: float | None = None,
-    up="infer",
+    up=None,
     image_sizes=None,
     size_from=None,
     ignore_distortion: bool = False,
