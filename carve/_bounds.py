@@ -28,8 +28,11 @@ def _touches_border(mask: np.ndarray) -> bool:
     return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
 
 
-def _cone_halfspaces(cam: Camera, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _cone_halfspaces(cam: Camera, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """World half-spaces ``A x <= b`` holding every point that projects onto ``mask``.
+
+    None when the distortion model cannot be inverted along the silhouette's
+    outline (a lens polynomial that folds over before the image border).
 
     The convex hull of the silhouette's pixel squares, taken in normalised
     (undistorted) coordinates, back-projects to a convex cone from the camera
@@ -51,7 +54,14 @@ def _cone_halfspaces(cam: Camera, mask: np.ndarray) -> tuple[np.ndarray, np.ndar
         for a, b in zip(poly, np.roll(poly, -1, axis=0), strict=True):
             n = max(1, math.ceil(np.linalg.norm(b - a) / _EDGE_SAMPLE_PX))
             samples.append(a + (b - a) * (np.arange(n)[:, None] / n))
-        normalised = cam.undistort_pixels(np.concatenate(samples))
+        samples = np.concatenate(samples)
+        normalised = cam.undistort_pixels(samples)
+        with np.errstate(over="ignore", invalid="ignore"):
+            xd, yd = cam.distort_normalized(normalised).T
+            back = np.stack([K[0, 0] * xd + K[0, 1] * yd + K[0, 2], K[1, 1] * yd + K[1, 2]], axis=1)
+            residual = np.linalg.norm(back - samples, axis=1)
+        if not np.all(residual < 0.5):
+            return None  # the lens model has no inverse at (part of) the outline
         widen = _EDGE_SAMPLE_PX / f_min
     else:
         yn = (corners[:, 1] - K[1, 2]) / K[1, 1]
@@ -101,7 +111,7 @@ def bounds_or_reason(
             f"{'it removes' if len(empty) == 1 else 'they remove'} every voxel "
             f"(tolerance {params.tolerance} allows {params.tolerance} rejecting camera(s))"
         )
-    skipped = []
+    skipped, no_inverse = [], []
     cones = []
     for cam in rig:
         m = masks[cam.name]
@@ -110,23 +120,34 @@ def bounds_or_reason(
         if params.outside_image == "no_vote" and _touches_border(m):
             skipped.append(cam.name)  # the subject may go on outside this image
             continue
-        cones.append(_cone_halfspaces(cam, m))
-    note = ""
+        cone = _cone_halfspaces(cam, m)
+        if cone is None:
+            no_inverse.append(cam.name)
+            continue
+        cones.append(cone)
+    notes = []
+    if no_inverse:
+        notes.append(
+            f"camera(s) {', '.join(no_inverse)} do not bound the volume: their distortion "
+            "model has no inverse along the silhouette's outline"
+        )
     if len(cones) - spare < 2 and skipped:
         # Too few cameras see the whole subject: bound with the clipped views
         # too, and say that the volume may be cut where it leaves them.
-        cones += [_cone_halfspaces(rig[n], masks[n]) for n in skipped]
-        note = (
-            f"bounds use camera(s) {', '.join(skipped)} whose silhouette touches the image "
-            "border: the volume may be cut where the subject leaves their view "
-            "(give explicit bounds to avoid this)"
+        extra = [(n, _cone_halfspaces(rig[n], masks[n])) for n in skipped]
+        cones += [c for _, c in extra if c is not None]
+        notes.append(
+            f"bounds use camera(s) {', '.join(n for n, c in extra if c is not None)} whose "
+            "silhouette touches the image border: the volume may be cut where the subject "
+            "leaves their view (give explicit bounds to avoid this)"
         )
+    note = "; ".join(notes)
     size = len(cones) - spare
     hint = "; pass explicit bounds (bounds_m / --bounds)"
     if size < 2:
         return None, (
-            f"only {len(cones)} camera(s) have a non-empty silhouette, "
-            f"which with tolerance {params.tolerance} cannot bound the volume{hint}"
+            f"only {len(cones)} camera(s) can bound the volume with tolerance "
+            f"{params.tolerance}{' (' + note + ')' if note else ''}{hint}"
         )
     if math.comb(len(cones), size) > _MAX_SUBSETS:
         size = 2 if math.comb(len(cones), 2) <= 4 * _MAX_SUBSETS else None

@@ -281,3 +281,21 @@ def test_masks_may_be_uint8_or_strided(mannequin_scene):
     for masks in (as_u8, strided):
         res = carve_frame(rig, masks, p)
         np.testing.assert_array_equal(res.grid.occupancy, ref.grid.occupancy)
+
+
+def test_strong_lens_is_exact_and_still_decided_coarsely(scene_tools):
+    # a lens like the real seated capture's: mild at the centre, wild far out
+    dist = (-0.37, 0.2, 0.0005, -0.0003, -0.07)
+    rig = Rig(tuple(
+        scene_tools.look_at(f"w{i}", (2.2 * np.cos(a), 2.2 * np.sin(a), 0.6), (0, 0, 0), f=200.0,
+                            size=(240, 180), dist=dist)
+        for i, a in enumerate(np.linspace(0, 2 * np.pi, 5, endpoint=False))
+    ))
+    sils = {c.name: scene_tools.ellipsoid_silhouette(c, scene_tools.MANNEQUIN) for c in rig}
+    origin, shape = grid_for_bounds(compute_bounds(rig, sils, 0.05), 0.02)
+    stats = {}
+    octree = carve_octree(rig, sils, origin, 0.02, shape, stats=stats)
+    np.testing.assert_array_equal(octree, carve_dense(rig, sils, origin, 0.02, shape))
+    assert octree.sum() > 1000
+    # most of the grid is settled above the voxel level (the radial lens bound at work)
+    assert stats["tests_per_level"][0] < 0.3 * np.prod(shape) * len(rig), stats
