@@ -44,7 +44,7 @@ from ._model import BodyModel, default_body_model
 from ._params import RegisterParams
 from ._records import Candidate, Registration
 from ._sides import decide_sides
-from ._split import split_t_junctions
+from ._split import repair_curves, split_t_junctions
 
 __all__ = ["register"]
 
@@ -64,11 +64,11 @@ def _check_input(segmentation) -> None:
             raise EigenbodyError(f"register: segmentation.segments[{i}].segment_id is {s.segment_id}, "
                                  f"expected {i}")
         c = np.asarray(s.curve_world)
-        if c.ndim != 2 or c.shape[1] != 3 or len(c) < 2 or not np.all(np.isfinite(c)):
-            raise EigenbodyError(f"register: segment {i}: curve_world must be (s >= 2, 3) finite, "
-                                 f"found shape {c.shape}")
-        if not (np.isfinite(s.length_m) and s.length_m > 0):
-            raise EigenbodyError(f"register: segment {i}: length_m must be > 0, found {s.length_m}")
+        if c.ndim != 2 or c.shape[1] != 3 or len(c) < 1:
+            raise EigenbodyError(f"register: segment {i}: curve_world must be (s, 3), found shape "
+                                 f"{c.shape}")
+        if len(np.asarray(s.nodes)) == 0:
+            raise EigenbodyError(f"register: segment {i} has no nodes")
     for c in segmentation.end_graph.connections:
         for e in (c.a, c.b):
             if not (0 <= e.segment_id < n and e.end in (0, 1)):
@@ -348,7 +348,10 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     if not seg.segments:
         return _fail(seg, model, "segmentation has no segments, nothing to register", info)
 
+    seg, repair_notes = repair_curves(seg)
     seg, split_origin, split_notes = split_t_junctions(seg, params)
+    if repair_notes:
+        info["repaired_segmentation"] = seg
     info["split_from"] = split_origin
     if split_notes:
         info["split_segmentation"] = seg
@@ -394,6 +397,8 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     msg = [f"registered {len(best.assignment)}/{len(model.parts)} parts of {model.name!r} from "
            f"{len(seg.segments)} segments; P = {best.probability:.3g} (best of {len(cands)}"
            f"{', search truncated' if state['truncated'] else ''})"]
+    if repair_notes:
+        msg.append("bad skeleton curves in the segmentation: " + "; ".join(repair_notes))
     if split_notes:
         msg.append("chains cut at T-junctions (segment ids below refer to "
                    "info['split_segmentation']): " + "; ".join(split_notes))

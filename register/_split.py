@@ -22,7 +22,7 @@ from segment import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 
 from ._params import RegisterParams
 
-__all__ = ["split_t_junctions"]
+__all__ = ["split_t_junctions", "repair_curves"]
 
 
 def _cumlen(c):
@@ -158,3 +158,69 @@ def _relabel(seg: Segmentation, segs) -> np.ndarray:
     for s in segs:
         sid[np.asarray(s.nodes, np.int64)] = s.segment_id
     return sid
+
+
+def repair_curves(seg: Segmentation, margin_thicknesses: float = 3.0):
+    """Trim skeleton curves that leave their own voxels (a spline overshooting its data).
+
+    A curve sample that is not finite, or farther than ``margin_thicknesses``
+    thicknesses (and two voxel spacings) outside the bounding box of its
+    segment's nodes, is dropped; when fewer than two samples remain (or the
+    length is not a positive number), the curve is rebuilt from the nodes
+    (centroids of 16 bins of site value). Returns (segmentation, notes).
+    """
+    pts = np.asarray(seg.points_world, np.float64)
+    if pts.shape[1] != 3 or not seg.segments:
+        return seg, []
+    spacing = float(np.median(np.linalg.norm(np.diff(pts[: min(len(pts), 64)], axis=0), axis=1))) \
+        if len(pts) > 1 else 0.0
+    segs, notes = [], []
+    for s in seg.segments:
+        nodes = np.asarray(s.nodes, np.int64)
+        c = np.asarray(s.curve_world, np.float64)
+        if len(nodes) == 0:
+            segs.append(s)
+            continue
+        p = pts[nodes]
+        m = margin_thicknesses * float(s.mean_thickness_m) + 2.0 * spacing
+        lo, hi = p.min(axis=0) - m, p.max(axis=0) + m
+        inside = np.all((c >= lo) & (c <= hi), axis=1) & np.all(np.isfinite(c), axis=1)
+        if inside.all() and len(c) >= 2 and np.isfinite(s.length_m) and s.length_m > 0:
+            segs.append(s)
+            continue
+        ct = np.asarray(s.curve_t, np.float64)
+        th = np.asarray(s.thickness_m, np.float64)
+        if inside.sum() >= 2 and inside.sum() < len(c):
+            curve, cts = c[inside], ct[inside] if len(ct) == len(c) else np.arange(inside.sum())
+            ths = th[inside] if len(th) == len(c) else np.full(len(curve), s.mean_thickness_m)
+            how = f"trimmed {int((~inside).sum())} of {len(c)} samples"
+        else:
+            t = np.asarray(s.site_t, np.float64)
+            edges = np.linspace(t.min(), t.max() + 1e-12, 17)
+            which = np.clip(np.digitize(t, edges) - 1, 0, 15)
+            keep = [b for b in range(16) if np.any(which == b)]
+            curve = np.array([p[which == b].mean(axis=0) for b in keep])
+            cts = np.array([t[which == b].mean() for b in keep])
+            ths = np.full(len(curve), s.mean_thickness_m)
+            how = "rebuilt from its voxels"
+            if len(curve) < 2:
+                curve = np.stack([p.min(axis=0), p.max(axis=0)])
+                cts, ths = np.array([t.min(), t.max()]), np.full(2, s.mean_thickness_m)
+        L = float(_cumlen(curve)[-1])
+        notes.append(f"segment {s.segment_id}'s curve left its voxels (length {s.length_m:.2f} m); "
+                     f"{how}, length now {L:.2f} m")
+        segs.append(Segment(
+            segment_id=s.segment_id, seg_type=s.seg_type, nodes=s.nodes, site_t=s.site_t,
+            curve_world=curve, curve_t=cts, length_m=max(L, 1e-6), thickness_m=ths,
+            mean_thickness_m=s.mean_thickness_m, ends_world=np.stack([curve[0], curve[-1]]),
+            ends_eig=s.ends_eig,
+        ))
+    if not notes:
+        return seg, []
+    out = Segmentation(
+        ok=seg.ok, message=seg.message, node_index=seg.node_index, points_world=seg.points_world,
+        embedding=seg.embedding, eigenvalues=seg.eigenvalues, segment_id=seg.segment_id,
+        site_t=seg.site_t, segments=tuple(segs), end_graph=seg.end_graph,
+        dropped_components=seg.dropped_components, info=dict(seg.info),
+    )
+    return out, notes

@@ -161,3 +161,23 @@ def test_junction_voxels_are_filled_through_the_graph(make_seg, human):
     ids = np.array([PART_IDS[p] for p in TRUTH_PARTS])
     # filled junction voxels mostly get the chain they are nearest to
     assert np.mean(reg.labels[unassigned] == ids[truth[unassigned]]) > 0.6
+
+
+def test_overshooting_curve_is_repaired(make_seg, human):
+    """A skeleton curve that leaves its voxels (a spline overshoot) is trimmed, and said."""
+    from dataclasses import replace
+
+    seg, _truth, pieces = make_seg(human("T"), link_m=0.25)
+    s = seg.segments[0]
+    bad = s.curve_world.copy()
+    bad[-1] = bad[-1] + [0.0, 0.0, 200.0]
+    nan = seg.segments[1].curve_world.copy()
+    nan[3] = np.nan
+    segs = list(seg.segments)
+    segs[0] = replace(s, curve_world=bad, length_m=200.5, ends_world=np.stack([bad[0], bad[-1]]))
+    segs[1] = replace(seg.segments[1], curve_world=nan, length_m=float("nan"))
+    reg = register.register(replace(seg, segments=tuple(segs)))
+    assert "left its voxels" in reg.message
+    got = _part_of_pieces(reg, pieces)
+    assert got == {name: {i} for i, name in enumerate(TRUTH_PARTS)}, reg.message
+    assert all(np.all(np.isfinite(v)) and np.all(np.abs(v) < 5) for v in reg.joints_world.values())
