@@ -355,3 +355,29 @@ def test_units_inferred_from_camera_distance(tmp_path):
     write_easymocap(tmp_path / "far", far)
     with pytest.raises(EigenbodyError, match="cannot infer the unit"):
         read_easymocap(tmp_path / "far", units="infer")
+
+
+def test_decompose_projection_property():
+    """For any finite camera and any non-zero scale, K [R|t] from RQ reproduces P."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+    from scipy.spatial.transform import Rotation
+
+    floats = st.floats(-1, 1, allow_nan=False)
+
+    @settings(max_examples=60, deadline=None)
+    @given(rv=st.tuples(floats, floats, floats), t=st.tuples(floats, floats, floats),
+           f=st.floats(50, 5000), aspect=st.floats(0.5, 2), skew=st.floats(-5, 5),
+           c=st.tuples(st.floats(-500, 1500), st.floats(-500, 1500)),
+           scale=st.floats(1e-3, 1e3), sign=st.sampled_from([-1.0, 1.0]))
+    def check(rv, t, f, aspect, skew, c, scale, sign):
+        R = Rotation.from_rotvec(np.array(rv) * 3).as_matrix()
+        K = np.array([[f, skew, c[0]], [0, f * aspect, c[1]], [0, 0, 1]])
+        P = np.hstack([R, np.array(t)[:, None]])
+        P = sign * scale * K @ P
+        K2, R2, t2 = decompose_projection(P)
+        assert K2[0, 0] > 0 and K2[1, 1] > 0 and np.linalg.det(R2) > 0
+        np.testing.assert_allclose(K2 @ np.hstack([R2, t2[:, None]]), P / (sign * scale),
+                                   rtol=1e-7, atol=1e-7 * f)
+
+    check()
