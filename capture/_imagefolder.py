@@ -382,7 +382,9 @@ def open_image_folder(
     Returns
     -------
     Capture
-        Frame ids are the 0-based source frame index, six digits (``'000200'``).
+        Frame ids are the image file stems where every camera has a folder of
+        images with the same names, else the 0-based source frame index, six
+        digits (``'000200'``).
         ``metadata`` records the source, recipe, calibration conversion and
         silhouette parameters.
     """
@@ -436,8 +438,9 @@ def open_image_folder(
     n_frames = min(counts.values())
     spec = frames if frames is not None else (rec.get("frames") if rec else None)
     chosen = parse_frames(spec, n_frames)
-    ids = tuple(f"{i:06d}" for i in chosen)
-    loader = _Loader(cal, {s.camera: s for s in sources}, videos, params, with_images)
+    ids = tuple(_frame_ids(sources, chosen, n_frames))
+    loader = _Loader(cal, {s.camera: s for s in sources}, videos, params, with_images,
+                     dict(zip(ids, chosen, strict=True)))
     meta = {
         "provenance": {"tool": "eigenbody import", "source": str(src.resolve()),
                        "recipe": rname},
@@ -450,6 +453,20 @@ def open_image_folder(
     if rec and "notes" in rec:
         meta["notes"] = rec["notes"]
     return Capture(cal.rig, ids, MappingProxyType(meta), None, loader)
+
+
+def _frame_ids(sources: Sequence[CameraSource], chosen: Sequence[int], n_frames: int) -> list[str]:
+    """Frame ids: the image file stems when every camera has a folder of images with the
+    same names (``000123.jpg`` -> ``'000123'``), else the 0-based frame index, six digits."""
+    lists = []
+    for s in sources:
+        files = s.images or (s.masks if not s.video else ())
+        lists.append([p.stem for p in files[:n_frames]])
+    first = lists[0]
+    same = n_frames > 1 and all(len(x) == n_frames and x == first for x in lists)
+    if same and len(set(first)) == n_frames and all(re.fullmatch(r"[\w.-]+", t) for t in first):
+        return [first[i] for i in chosen]
+    return [f"{i:06d}" for i in chosen]
 
 
 def _first_image_size(src: Path, rec: Mapping | None) -> tuple[int, int] | None:
@@ -466,8 +483,9 @@ class _Loader:
     """Reads one frame of every camera and extracts its silhouettes (caches backgrounds)."""
 
     def __init__(self, cal: Calibration, sources: Mapping[str, CameraSource],
-                 videos: Mapping[str, VideoReader], params: SilhouetteParams, with_images: bool):
-        self.cal, self.sources, self.videos = cal, sources, videos
+                 videos: Mapping[str, VideoReader], params: SilhouetteParams, with_images: bool,
+                 index_of: Mapping[str, int]):
+        self.cal, self.sources, self.videos, self.index_of = cal, sources, videos, index_of
         self.params, self.with_images = params, with_images
         self._training: dict[str, list[np.ndarray] | None] = {}
         self._background: dict[str, np.ndarray] = {}
@@ -552,7 +570,7 @@ class _Loader:
         return clean_mask(out == 255, p)
 
     def __call__(self, frame_id: str) -> Frame:
-        index = int(frame_id)
+        index = self.index_of[frame_id]
         sil, imgs = {}, {}
         for name in self.cal.rig.names:
             needs = self.params.method != "mask" or self.with_images

@@ -329,3 +329,18 @@ def test_masks_not_matching_the_frames(tmp_path):
                         sphere_mask(cam).astype(np.uint8) * 255)
     with pytest.raises(EigenbodyError, match="'cam2' has 3 frames of pictures .* but 2 masks"):
         open_image_folder(d)
+
+
+def test_frame_ids_from_shared_file_names(tmp_path):
+    rng = np.random.default_rng(0)
+    rig = ring(3)
+    d = tmp_path / "named"
+    write_easymocap(d, rig)
+    for cam in rig:
+        (d / "images" / cam.name).mkdir(parents=True)
+        for k in (10, 20, 30):
+            cv2.imwrite(str(d / "images" / cam.name / f"{k:06d}.png"), photo(cam, rng))
+    cap = open_image_folder(d, silhouette="threshold", frames="1:")
+    assert cap.frame_ids == ("000020", "000030")
+    assert cap.frame("000030").frame_id == "000030"
+    check_carves(cap)
