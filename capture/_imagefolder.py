@@ -295,8 +295,13 @@ def _recipe_source(src: Path, recipe: Mapping, name: str, index: int) -> CameraS
 
 
 def _check_all_calibrated(src: Path, cal: Calibration, sources: Sequence[CameraSource],
-                          recipe: Mapping | None) -> None:
-    """An image/video that looks like one of the cameras' but has no calibration is an error."""
+                          recipe: Mapping | None) -> list[str]:
+    """An image/video that looks like one of the cameras' but has no calibration is an error.
+
+    COLMAP models routinely leave some images unregistered: those are returned
+    (and recorded in the capture's metadata) instead.
+    """
+    skipped: list[str] = []
     used = {p.resolve() for s in sources for p in (*s.images, *s.masks, s.video, s.plate) if p}
     if recipe is not None:
         n = len(cal.rig)
@@ -313,6 +318,9 @@ def _check_all_calibrated(src: Path, cal: Calibration, sources: Sequence[CameraS
         for f in folder.iterdir():
             key = (folder, re.sub(r"\d+", "#", f.stem), f.suffix.lower())
             if key in pattern and f.resolve() not in used and f.is_file():
+                if cal.format == "colmap":
+                    skipped.append(str(f))
+                    continue
                 raise EigenbodyError(
                     f"{cal.source}: no camera in the calibration for {f} (a camera is missing "
                     "from the calibration, or remove the file)"
@@ -326,6 +334,7 @@ def _check_all_calibrated(src: Path, cal: Calibration, sources: Sequence[CameraS
                     f"{cal.source}: camera folder {d} has pictures but no calibration "
                     f"(cameras calibrated: {', '.join(cal.rig.names)})"
                 )
+    return sorted(skipped)
 
 
 # ---------------------------------------------------------------------- main
@@ -413,7 +422,7 @@ def open_image_folder(
         sources = [_recipe_source(src, rec, n, i) for i, n in enumerate(cal.rig.names)]
     else:
         sources = [_generic_source(src, calib_dir, cal, n) for n in cal.rig.names]
-    _check_all_calibrated(src, cal, sources, rec)
+    unregistered = _check_all_calibrated(src, cal, sources, rec)
     params = _silhouette_params(rec, silhouette, sources)
     if params.method == "mask" and not all(s.masks for s in sources):
         missing = [s.camera for s in sources if not s.masks]
@@ -448,6 +457,8 @@ def open_image_folder(
         "silhouette_params": params.to_dict(),
         "source_frames": {"count": n_frames, "per_camera": counts, "selected": chosen},
     }
+    if unregistered:
+        meta["images_not_in_calibration"] = unregistered
     if rec and "voxel_size_m" in rec:
         meta["suggested_voxel_size_m"] = rec["voxel_size_m"]
     if rec and "notes" in rec:

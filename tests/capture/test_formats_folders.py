@@ -184,8 +184,10 @@ def test_colmap_named_images(tmp_path):
     (d / "images").mkdir()
     for cam in rig:
         cv2.imwrite(str(d / "images" / f"{cam.name}.png"), photo(cam, rng))
+    cv2.imwrite(str(d / "images" / "cam9.png"), photo(rig[0], rng))  # not registered by COLMAP
     cap = open_image_folder(d, silhouette="threshold", calibration_options={"up": "+z"})
     assert cap.metadata["calibration"]["format"] == "colmap"
+    assert [p.endswith("cam9.png") for p in cap.metadata["images_not_in_calibration"]] == [True]
     check_carves(cap)
 
 
