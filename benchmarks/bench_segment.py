@@ -157,9 +157,11 @@ def figures(folder: str) -> None:
     print("2-D example:", seg.message)
     print("   ", " ".join(f"{lab}:{p:.3f}({m})" for lab, p, m in _purities(seg, lab2)))
     print("\nbefore/after per departure (label:purity(size) per chain; 1 trunk 2 head 3/4 arms 5/6 legs)")
-    for pose in ("t_pose", "star", "hands_on_hips"):
+    for pose in ("t_pose", "star", "hands_on_hips", "arms_at_sides"):
         idx, pts, lab = body_nodes(pose, 0.02)
         for name, kw in VARIANTS.items():
+            if pose == "arms_at_sides" and name != "ours":
+                continue
             seg = segment_nodes(idx, pts, SegmentParams(**kw))
             pur = _purities(seg, lab)
             print(f"{pose:>14} {name:>24}: {len(seg.segments):2d} segs  "

@@ -31,7 +31,7 @@ class SegmentParams:
     """``"auto"`` (by graph size), ``"arpack"`` (eigsh shift-invert), ``"lobpcg"`` (AMG) or ``"dense"``."""
     dense_max_nodes: int = 600
     """Graphs with at most this many nodes are solved densely (numpy eigh)."""
-    arpack_max_nodes: int = 8000
+    arpack_max_nodes: int = 3000
     """Graphs up to this many nodes use ARPACK shift-invert; larger ones LOBPCG + AMG."""
     residual_tol: float = 1e-2
     """Accept an eigenpair when ||L y - lambda y|| <= residual_tol * lambda_d (lambda_d: the largest kept).
@@ -47,7 +47,7 @@ class SegmentParams:
     """Diagonal shift (relative to max D_ii) making L positive definite for the AMG preconditioner."""
     coarse_start: bool = True
     """Start LOBPCG from the eigenvectors of the first AMG aggregation level (Galerkin problem), prolongated."""
-    coarse_min_nodes: int = 20000
+    coarse_min_nodes: int = 2000
     """Use the coarse-grid start only for graphs of at least this many nodes."""
     extra_vectors: int = 2
     """Additional eigenvectors LOBPCG carries in its block (better convergence; dropped after)."""

@@ -314,10 +314,12 @@ def _make_segment(sid, seg_type, nodes, site, pts, Y, p: SegmentParams) -> Segme
     V = pts[nodes]
     k = V.shape[1]
     spl = fit_curve(t, V, p.spline_knots, p.smoothing_lam)
-    ts = np.linspace(t[0], t[-1], p.curve_samples)
     if spl is None or t[-1] <= t[0]:
+        ts = np.linspace(t[0], t[-1], p.curve_samples)
         curve = np.repeat(V.mean(axis=0, keepdims=True), p.curve_samples, axis=0)
     else:
+        # sampled over the fitted range only: a smoothing spline extrapolates wildly
+        ts = np.linspace(*spl.t_range, p.curve_samples)
         curve = spl(ts)
     seg_len = np.linalg.norm(np.diff(curve, axis=0), axis=1)
     length = float(seg_len.sum())

@@ -44,18 +44,15 @@ def fit_curve(t: np.ndarray, X: np.ndarray, n_bins: int, lam: float | None = Non
     order = np.argsort(t, kind="stable")
     ts, Xs = t[order], X[order]
     nb = int(min(n_bins, max(5, m // 3)))
-    edges = np.linspace(0, m, nb + 1).astype(int)
-    tb, Xb, wb = [], [], []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        if b > a:
-            tb.append(ts[a:b].mean())
-            Xb.append(Xs[a:b].mean(axis=0))
-            wb.append(b - a)
-    tb = np.asarray(tb)
+    edges = np.unique(np.linspace(0, m, nb + 1).astype(int))
+    starts = edges[:-1]
+    wb = np.diff(edges).astype(np.float64)
+    tb = np.add.reduceat(ts, starts) / wb
+    Xb = np.add.reduceat(Xs, starts, axis=0) / wb[:, None]
     t_lo, t_span = tb[0], max(tb[-1] - tb[0], 1e-300)
     tb = (tb - t_lo) / t_span
     keep = np.r_[True, np.diff(tb) > 1e-9 * max(1.0, abs(tb[-1] - tb[0]))]
-    tb, Xb, wb = tb[keep], np.asarray(Xb)[keep], np.asarray(wb, float)[keep]
+    tb, Xb, wb = tb[keep], Xb[keep], wb[keep]
     if tb.size < 5:
         return None
     try:
@@ -73,6 +70,11 @@ class _Curve:
 
     def __call__(self, t):
         return self.spl((np.asarray(t) - self.t_lo) / self.t_span)
+
+    @property
+    def t_range(self) -> tuple[float, float]:
+        """The fitted range of t (first and last bin means); beyond it the spline extrapolates."""
+        return float(self.t_lo), float(self.t_lo + self.t_span)
 
     def tangent(self, t):
         return self.spl.derivative()((np.asarray(t) - self.t_lo) / self.t_span)
@@ -167,12 +169,16 @@ def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: Gr
     step = max(3, int(round(p.step_fraction * n0)))
     window = max(5, int(round(p.window_factor * n0)))
     step_err = []  # end error of each accepted step, to trim the junction's onset at the end
+    spl_next = None
     while True:
         t_cat = np.concatenate(t_all)
         n_cat = np.concatenate(nodes)
         t_max = float(t_cat.max())
         win = np.argsort(t_cat)[-window:]
-        spl = fit_curve(t_cat[win], Z[n_cat[win]], p.spline_knots, p.smoothing_lam)
+        # the spline refitted with the last step's nodes serves as this step's end spline
+        spl = spl_next if spl_next is not None else fit_curve(t_cat[win], Z[n_cat[win]], p.spline_knots,
+                                                              p.smoothing_lam)
+        spl_next = None
         end = spl(t_max) if spl is not None else Z[n_cat[win]].mean(axis=0)
         # direction update when the spline's end tangent has turned away from u
         if spl is not None:
@@ -223,6 +229,8 @@ def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: Gr
         nodes.append(sel)
         t_all.append(t_new)
         step_err.append(err)
+        if p.end_error_mode == "refit" and spl2 is not None:
+            spl_next = spl2
         taken[sel] = True
         if W is not None:
             _mark_neighbours(W, sel, frontier)

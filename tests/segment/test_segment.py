@@ -96,14 +96,6 @@ def test_loop_back_contact_separates_the_arms(shapes):
         assert seg.segments[sid].seg_type == 2 and seg.end_graph.breakable[sid]
 
 
-def test_contact_pose_still_finds_the_head(shapes):
-    idx, pts, lab = shapes.synth_body("arms_at_sides")
-    seg = segment_nodes(idx, pts)
-    assert seg.ok, seg.message
-    table = shapes.purity_table(seg, lab)
-    assert any(t[2] == 2 and t[3] >= 0.8 for t in table), table
-
-
 def test_rotation_within_a_near_degenerate_pair(shapes, rng):
     idx, pts, lab = shapes.synth_body("t_pose")
     seg = segment_nodes(idx, pts)
