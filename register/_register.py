@@ -37,7 +37,7 @@ import numpy as np
 from capture import EigenbodyError
 from segment import ChainEnd, Segmentation
 
-from ._chains import Chain, build_chains, connection_table, oriented_curve
+from ._chains import Chain, build_chains, connection_table
 from ._joints import estimate_joints, skeleton_of
 from ._labels import fill_labels
 from ._model import BodyModel, default_body_model
@@ -331,6 +331,17 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
         left/right confidence. ``ok`` is False (with the reason) when there is
         nothing to register; a registration with missing parts is ``ok`` and
         lists them in ``missing_parts`` and ``message``.
+
+    Notes
+    -----
+    Before the search, skeleton curves that leave their voxels are repaired
+    and chains are cut at T-junctions (``register._split``); segment ids in
+    the candidates then refer to ``info["split_segmentation"]`` (the input's
+    ids otherwise), and ``info["split_from"][k]`` is the input segment piece
+    ``k`` came from. ``info`` also holds the timing (``seconds``), the search
+    size (``n_chains``, ``n_candidates``, ``search_nodes``,
+    ``pruned_branches``), the label fill, the body axes and ``loop_backs``
+    (parts whose Type 2 chain was broken at its distal end).
     """
     t0 = time.perf_counter()
     model = default_body_model() if model is None else model
@@ -451,8 +462,3 @@ def _rename_geometric(c: Candidate, model, seg, chains, stature, params) -> Cand
     pts = np.asarray(seg.points_world, np.float64)
     sides = decide_sides(model, skel, {k: pts[v] for k, v in nodes.items()}, stature, params)
     return _rename(c, sides["rename"])
-
-
-def chain_curve(chain: Chain, o: int) -> np.ndarray:
-    """Chain curve from its proximal end (orientation ``o``) to its distal end."""
-    return oriented_curve(chain.curve_world, o == 1)
