@@ -153,7 +153,7 @@ def figures(folder: str) -> None:
     idx, lab2 = paper_2d_example()
     seg = segment_nodes(idx, idx.astype(float))
     plot_segments_3d(seg, os.path.join(folder, "2d_segments.png"), title="2-D example: segments and skeleton curves")
-    plot_eigenspace(seg, os.path.join(folder, "2d_eigenspace.png"), title="2-D example: eigenspace by segment")
+    plot_eigenspace(seg, os.path.join(folder, "2d_eigenspace.png"), dpi=60, title="2-D example: eigenspace by segment")
     print("2-D example:", seg.message)
     print("   ", " ".join(f"{lab}:{p:.3f}({m})" for lab, p, m in _purities(seg, lab2)))
     print("\nbefore/after per departure (label:purity(size) per chain; 1 trunk 2 head 3/4 arms 5/6 legs)")
@@ -166,18 +166,19 @@ def figures(folder: str) -> None:
             pur = _purities(seg, lab)
             print(f"{pose:>14} {name:>24}: {len(seg.segments):2d} segs  "
                   + " ".join(f"{lb}:{p:.2f}({m})" for lb, p, m in pur), flush=True)
-            if name in ("paper", "ours") or pose == "t_pose":
-                plot_segments_3d(seg, os.path.join(folder, f"{pose}_{name}_3d.png"),
+            if (pose == "t_pose" and name != "no_1d_acceptance") or (pose == "hands_on_hips" and name == "ours"):
+                plot_segments_3d(seg, os.path.join(folder, f"{pose}_{name}_3d.png"), dpi=60,
                                  title=f"{pose}, {name}: {len(seg.segments)} segments")
-            if name == "ours":
-                plot_eigenspace(seg, os.path.join(folder, f"{pose}_eigenspace.png"),
+            if name == "ours" and pose == "t_pose":
+                plot_eigenspace(seg, os.path.join(folder, f"{pose}_eigenspace.png"), dpi=60,
                                 title=f"{pose}: eigenspace coloured by segment")
-                plot_eigenspace(seg, os.path.join(folder, f"{pose}_eigenspace_truth.png"), labels=lab,
+            if name == "ours" and pose != "star":
+                plot_eigenspace(seg, os.path.join(folder, f"{pose}_eigenspace_truth.png"), labels=lab, dpi=60,
                                 title=f"{pose}: eigenspace coloured by truth (1 trunk 2 head 3/4 arms 5/6 legs)")
         if pose == "hands_on_hips":
             big = max(seg.segments, key=lambda s: s.nodes.size)
             rest = segment_nodes(idx[big.nodes], pts[big.nodes])
-            plot_eigenspace(rest, os.path.join(folder, "hands_on_hips_remainder_eigenspace_truth.png"),
+            plot_eigenspace(rest, os.path.join(folder, "hands_on_hips_remainder_eigenspace_truth.png"), dpi=60,
                             labels=lab[big.nodes],
                             title="hands_on_hips: the remainder re-embedded (own eigenmap), truth colours")
 

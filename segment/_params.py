@@ -101,7 +101,7 @@ class SegmentParams:
     """The d-D spline is fitted to at most this many bins of nodes (means over t), for speed."""
     linearity_min: float = 0.9
     """A start cluster has strong 1-D structure when s1^2/(s1^2+s2^2+...) >= this (PCA variances)."""
-    max_chain_spread: float = 0.005
+    max_chain_spread: float = 0.006
     """A grown chain is kept only when the RMS distance of its nodes from its d-D spline is below this
     fraction of the spline's eigenspace length (a strong 1-D structure; departure, see docs)."""
     unassigned_fraction: float = 0.03

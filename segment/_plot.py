@@ -34,7 +34,8 @@ def _labels(seg, labels):
     return seg.segment_id + 1, len(seg.segments), "segment"
 
 
-def plot_eigenspace(seg, path, dims=None, labels=None, max_points: int = 20000, title: str | None = None) -> str:
+def plot_eigenspace(seg, path, dims=None, labels=None, max_points: int = 20000, title: str | None = None,
+                    dpi: int = 90) -> str:
     """Scatter plots of pairs of eigen-dimensions coloured by segment (paper Figs. 2-4).
 
     Parameters
@@ -48,6 +49,8 @@ def plot_eigenspace(seg, path, dims=None, labels=None, max_points: int = 20000, 
         Colour by these labels (for example ground-truth parts) instead of segments.
     max_points : int
         Subsample larger node sets (seeded) for speed.
+    title : str, optional
+    dpi : int
 
     Returns
     -------
@@ -76,13 +79,13 @@ def plot_eigenspace(seg, path, dims=None, labels=None, max_points: int = 20000, 
     fig.suptitle(title or f"Laplacian eigenspace (scaled by sqrt(n)), coloured by {kind}", fontsize=10)
     fig.tight_layout()
     path = os.fspath(path)
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
 
 
 def plot_segments_3d(seg, path, labels=None, max_points: int = 30000, title: str | None = None,
-                     views=((15, -90), (15, 0), (70, -60))) -> str:
+                     views=((15, -90), (15, 0), (70, -60)), dpi: int = 80) -> str:
     """Voxels (or pixels) coloured by segment, with each segment's skeleton curve.
 
     Parameters
@@ -94,6 +97,8 @@ def plot_segments_3d(seg, path, labels=None, max_points: int = 30000, title: str
         Colour by these labels instead of segments (curves still drawn).
     views : sequence of (elev_deg, azim_deg)
         One panel per view (3-D nodes); 2-D nodes give a single panel.
+    title : str, optional
+    dpi : int
 
     Returns
     -------
@@ -149,6 +154,6 @@ def plot_segments_3d(seg, path, labels=None, max_points: int = 30000, title: str
     if P.shape[1] == 3:
         fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.92, wspace=0.0)
     path = os.fspath(path)
-    fig.savefig(path, dpi=80)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
