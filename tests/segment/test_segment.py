@@ -173,3 +173,27 @@ def test_pictures(shapes, tmp_path):
     idx2 = np.argwhere(np.ones((40, 6), bool)).astype(np.int64)
     seg2 = segment_nodes(idx2, idx2.astype(float))
     assert plot_segments_3d(seg2, tmp_path / "flat.png")
+
+
+@pytest.mark.parametrize("pose", ["t_pose", "star"])
+def test_real_carve_of_a_synth_render(pose):
+    # carving adds phantom voxels (7-16 % here); label_points gives each the
+    # nearest part, so limb chains that take a phantom wedge at the shoulder
+    # score a little lower than on voxelize_body (measured 0.951-1.000)
+    synth = pytest.importorskip("synth", reason="needs synth (renders with pyrender on OSMesa)")
+    carve = pytest.importorskip("carve", reason="needs carve.carve_frame")
+    body = synth.pose_body(synth.default_subject(), pose)
+    rig = synth.ring_rig(8)
+    sil, _ = synth.render(body, rig, labels=True)
+    res = carve.carve_frame(rig, sil, carve.CarveParams(voxel_size_m=0.02))
+    assert res.ok, res.message
+    seg = segment_grid(res.grid)
+    assert seg.ok, seg.message
+    lab = body.label_points(seg.points_world)
+    table = []
+    for s in seg.segments:
+        c = np.bincount(lab[s.nodes], minlength=7)
+        table.append((int(np.argmax(c)), c.max() / c.sum()))
+    assert len(table) == 6 and sorted(t[0] for t in table) == [1, 2, 3, 4, 5, 6], table
+    for part, purity in table:
+        assert purity >= (0.93 if part in LIMBS else TRUNK_PURITY_FLOOR), table
