@@ -193,15 +193,16 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     report("grow", 0.8)
     t3 = time.perf_counter()
     n_grown = len(types)
+    if n_grown == 0:
+        # a remainder alone is no evidence of 1-D structure (a solid cube ends here)
+        return fail(f"no 1-D structure found: no chain with a strong 1-D structure was grown ({reason})"
+                    + comp_msg, idx=idx, pts=pts, Y=Y, lam=lam, n=n, dropped=dropped)
     if p.remainder_segments:
         for nodes, t, typ in _remainder_chains(W, segid, p, n):
             segid[nodes] = len(types)
             site[nodes] = t
             types.append(typ)
     info["n_remainder_segments"] = len(types) - n_grown
-    if not types:
-        return fail(f"no 1-D structure found ({reason})" + comp_msg, idx=idx, pts=pts, Y=Y, lam=lam, n=n,
-                    dropped=dropped)
     n_left0 = int(np.sum(segid < 0))
     _assign_leftovers(W, segid, site, p.leftover_max_hops)
     info["leftover_before"] = n_left0

@@ -150,6 +150,11 @@ def test_no_structure_gives_ok_false():
     assert not seg.ok and "too few" in seg.message
     empty = segment_nodes(np.zeros((0, 3), np.int64), np.zeros((0, 3)))
     assert not empty.ok and "empty" in empty.message
+    # a solid cube has no 1-D part: nothing is grown, and the result says so
+    cube = np.argwhere(np.ones((14, 14, 14), bool)).astype(np.int64)
+    seg = segment_nodes(cube, cube * 0.02)
+    assert not seg.ok and "no 1-D structure" in seg.message
+    assert seg.segments == () and np.all(seg.segment_id == -1) and seg.n_nodes == cube.shape[0]
 
 
 def test_bad_input():
