@@ -9,10 +9,10 @@ from segment import SegmentParams, plot_eigenspace, plot_segments_3d, segment_gr
 
 OPEN_POSES = ["t_pose", "a_pose", "star", "reach_up"]
 LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
-# The trunk keeps the top of each thigh: the leg chains stop where the thighs
-# touch each other (a junction in eigenspace), about 15 cm below synth's hip
-# joints, which bound the truth labels. Measured trunk purity 0.89-0.92 on
-# these poses (docs/segment.md); the 0.95 is not reached for the trunk.
+# The trunk keeps the top of each thigh: the leg chains stop at the crotch,
+# the junction in eigenspace, 4-10 cm below synth's hip joints, up to which the
+# truth labels the leg. Measured trunk purity 0.89-0.92 on these poses
+# (docs/segment.md); the 0.95 is not reached for the trunk.
 TRUNK_PURITY_FLOOR = 0.87
 
 
