@@ -41,7 +41,8 @@ class Segment:
     ends_world : (2, 3) float64
         The curve's two end points (end 0 at min t, end 1 at max t).
     ends_eig : (2, d) float64
-        The same ends in eigenspace.
+        The same ends in eigenspace (units of ``Segmentation.embedding``): the
+        mean embedding of the 10 % of the chain's nodes at each end.
     """
 
     segment_id: int
@@ -118,7 +119,8 @@ class Segmentation:
     message : str
         Human-readable summary (counts, components dropped, why it stopped).
     node_index : (n, k) int64
-        Grid index of each node (k = 3 for voxels, 2 for pixels).
+        Grid index of each node (k = 3 for voxels, 2 for pixels). Only the
+        largest connected component is processed and held here.
     points_world : (n, k) float64
         Node positions (voxel centres, metres).
     embedding : (n, d) float64
