@@ -118,7 +118,6 @@ def _start_directions(Z, x0_node, cluster, p: SegmentParams):
     far = r > 1e-9
     if not np.any(far):
         return lin, []
-    ang = np.arctan2(P2[:, 1], P2[:, 0])
     # two-means on the unit circle, started from the extreme angles along ua
     c = np.array([[1.0, 0.0], [-1.0, 0.0]])
     U2 = P2 / np.maximum(r, 1e-300)[:, None]
@@ -141,7 +140,6 @@ def _start_directions(Z, x0_node, cluster, p: SegmentParams):
             lins.append(float(sg[0] ** 2 / max(np.sum(sg**2), 1e-300)))
         return min(lins), out
     u = _unit(ua * np.sign(np.sum(D @ ua)) if np.sum(D @ ua) != 0 else ua)
-    del ang
     return lin, [(u, cluster)]
 
 
@@ -260,7 +258,9 @@ def _chain_spread(Z, nodes, t, p: SegmentParams) -> float:
     return float(np.sqrt(np.mean(res**2)) / max(length, 1e-12))
 
 
-def grow_chains(Z: np.ndarray, params: SegmentParams, W=None, progress=None, n_ref: int | None = None) -> tuple[list[GrownChain], str]:
+def grow_chains(
+    Z: np.ndarray, params: SegmentParams, W=None, progress=None, n_ref: int | None = None
+) -> tuple[list[GrownChain], str, list]:
     """Grow chains until few nodes are left or no 1-D start cluster is found.
 
     Parameters
@@ -268,12 +268,19 @@ def grow_chains(Z: np.ndarray, params: SegmentParams, W=None, progress=None, n_r
     Z : (n, d) float64
         Scaled eigenspace coordinates.
     params : SegmentParams
+    W : (n, n) sparse csr, optional
+        The grid graph; with ``params.grow_on_graph`` candidates must touch the chain in it.
+    progress : callable(n_chains, n_free), optional
+    n_ref : int, optional
+        Node count that the size thresholds refer to (default n).
 
     Returns
     -------
     chains : list of GrownChain
     reason : str
         Why growing stopped.
+    attempts : list of (start node, linearity, chain size, spread, stop reasons)
+        Every start tried, kept or not.
     """
     p = params
     n = Z.shape[0]
