@@ -328,8 +328,12 @@ def grow_chains(
         rec = GrownChain(seg_type=seg_type, nodes=np.zeros(0, np.int64), site_t=np.zeros(0), start_node=x0)
         parts = []
         busy = free.copy()
-        for u0, members in dirs:
-            nn, tt = _grow_one(Z, W if params.grow_on_graph else None, x0, u0, members, busy, p, n0, rec)
+        for k, (u0, members) in enumerate(dirs):
+            avail = busy.copy()
+            for j, (_, other) in enumerate(dirs):
+                if j > k:
+                    avail[other] = False  # the other half's start nodes are reserved for it
+            nn, tt = _grow_one(Z, W if params.grow_on_graph else None, x0, u0, members, avail, p, n0, rec)
             busy[nn] = False
             parts.append((nn, tt))
         if seg_type == 1:

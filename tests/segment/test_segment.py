@@ -39,13 +39,15 @@ def test_paper_2d_example(shapes):
         sid, size, _, purity = mine[0]
         assert purity >= 0.95 and seg.segments[sid].seg_type == 1
         assert size >= 0.8 * np.sum(lab == part)
-    # the loop-back is grown from its middle as Type 2 (both ends attached)
+    # the loop-back is grown from its middle as one Type 2 segment (both ends
+    # attached) holding most of it; its pieces are pure
     loop = [t for t in table if t[2] == 5]
-    assert loop and all(seg.segments[t[0]].seg_type == 2 and t[3] >= 0.95 for t in loop)
-    assert sum(t[1] for t in loop) >= 0.5 * np.sum(lab == 5)
+    assert loop and all(t[3] >= 0.95 for t in loop), table
+    main = max(loop, key=lambda t: t[1])
+    assert seg.segments[main[0]].seg_type == 2 and main[1] >= 0.6 * np.sum(lab == 5), table
     # the trunk is the remainder
     trunk = [t for t in table if t[2] == 1]
-    assert len(trunk) == 1 and trunk[0][3] >= 0.85
+    assert len(trunk) == 1 and trunk[0][3] >= 0.9
     assert seg.end_graph.breakable == tuple(s.seg_type == 2 for s in seg.segments)
 
 
