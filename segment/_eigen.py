@@ -218,8 +218,8 @@ def _eigenmap(W, n_dims, params):
     else:
         first = params.solver
     chain = {"lobpcg": ["lobpcg", "arpack", "dense"], "arpack": ["arpack", "dense"], "dense": ["dense"]}[first]
-    if n > 20000:
-        chain = [s for s in chain if s != "dense"]
+    if n > 5000:  # a dense fallback would need n^2 doubles (200 MB at 5000 nodes)
+        chain = [s for s in chain if s != "dense"] or ["arpack"]
     info: dict = {"tried": [], "n_nodes": n, "n_components": B.shape[1]}
     t0 = time.perf_counter()
     lam_scale = None

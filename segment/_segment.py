@@ -218,6 +218,9 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     report("done", 1.0)
     close()
     n_un = int(np.sum(segid < 0))
+    if not einfo.get("converged", True):
+        comp_msg += (f"; warning: the eigen solve did not reach its tolerance (max residual "
+                     f"{float(np.max(einfo['residuals'])):.2g} > {einfo['tol_abs']:.2g})")
     msg = (
         f"{len(segments)} segment(s) ({sum(t == 2 for t in types)} of Type 2, {len(types) - n_grown} from the "
         f"remainder) from {n} nodes; {n_un} unassigned; growing stopped: {reason}; solver {einfo['solver']}"
