@@ -175,12 +175,12 @@ def figures(folder: str) -> None:
             if name == "ours" and pose != "star":
                 plot_eigenspace(seg, os.path.join(folder, f"{pose}_eigenspace_truth.png"), labels=lab, dpi=60,
                                 title=f"{pose}: eigenspace coloured by truth (1 trunk 2 head 3/4 arms 5/6 legs)")
-        if pose == "hands_on_hips":
+        if pose == "arms_at_sides":
             big = max(seg.segments, key=lambda s: s.nodes.size)
             rest = segment_nodes(idx[big.nodes], pts[big.nodes])
-            plot_eigenspace(rest, os.path.join(folder, "hands_on_hips_remainder_eigenspace_truth.png"), dpi=60,
+            plot_eigenspace(rest, os.path.join(folder, "arms_at_sides_remainder_eigenspace_truth.png"), dpi=60,
                             labels=lab[big.nodes],
-                            title="hands_on_hips: the remainder re-embedded (own eigenmap), truth colours")
+                            title="arms_at_sides: the remainder re-embedded (own eigenmap), truth colours")
 
 
 def main(argv=None) -> int:
