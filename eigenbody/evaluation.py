@@ -211,6 +211,17 @@ def run_case(case: Case, config: Config, baselines: Sequence[str] = (), model=No
     fs = score_frame(res.points_world, res.labels, reg, frame.truth)
     rows = [_score_row(case, METHOD, fs, res.ok, res.message, timings)]
     rows[0]["heading_deg"] = heading
+    # what each stage found, for diagnosis (not scores)
+    subj = dict(frame.truth.get("subject", {}) or {})
+    rows[0]["stature_true_m"] = float(subj.get("stature_m", np.nan))
+    rows[0]["subject_kind"] = str(subj.get("kind", ""))
+    rows[0]["n_voxels_pruned"] = int(res.pruned.sum()) if res.pruned is not None else 0
+    if res.segmentation is not None:
+        rows[0]["n_segments"] = len(res.segmentation.segments)
+        rows[0]["n_type2"] = sum(sg.seg_type == 2 for sg in res.segmentation.segments)
+    if res.registration is not None:
+        rows[0]["stature_est_m"] = float(res.registration.stature_m)
+        rows[0]["left_right_confident"] = bool(res.registration.left_right_confident)
     if pictures_dir is not None:
         write_frame_outputs(res, cap.rig, frame, Path(pictures_dir) / case.case_id, config, fs)
     for name in baselines:
