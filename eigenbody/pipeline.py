@@ -55,6 +55,8 @@ __all__ = [
     "frame_summary",
     "run_capture",
     "load_model",
+    "labels_of_grid",
+    "prune_spurs",
 ]
 
 
