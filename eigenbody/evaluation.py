@@ -400,6 +400,19 @@ def _markdown(suite: Suite, table, rows, methods, wall_s, workers, plots) -> str
               str(r.get("message", ""))[:160].replace("|", "/")] for r in bad]))
     else:
         md.append("None.")
+    md += ["", "## Every case (strict label accuracy; registration correct marked *)", ""]
+    by_case: dict = {}
+    for r in rows:
+        by_case.setdefault(r["case"], {})[r["method"]] = r
+    def cell(r):
+        if r is None or "label_acc_strict" not in r:
+            return "–"
+        star = "*" if r.get("reg_correct_strict") else ""
+        return f"{100 * float(r['label_acc_strict']):.0f} %{star}"
+    md.append(markdown_table(
+        ["case", "class", *methods, "chains found"],
+        [[c, next(iter(d.values()))["pose_class"], *[cell(d.get(m)) for m in methods],
+          d.get(METHOD, {}).get("n_segments", "–")] for c, d in by_case.items()]))
     md.append("")
     return "\n".join(md)
 
