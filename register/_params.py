@@ -127,6 +127,32 @@ class RegisterParams:
     units (the final stature is refitted per candidate, so this bound is a
     heuristic; a larger slack prunes less)."""
 
+    junction_region_ratio: float = 0.12
+    """Junction label refinement (a departure from the paper): within this
+    distance (times stature) of each non-root part's proximal joint (hip,
+    shoulder, neck), voxels of the root, of the part or unassigned are
+    relabelled by the part's tube around its bone (the joint followed by its
+    skeleton curve); 0 turns the refinement off."""
+
+    junction_radius_scale: float = 1.0
+    """... a voxel is inside the part's tube when its distance to the bone is at
+    most this times the part's radius ..."""
+
+    junction_radius_quantile: float = 0.9
+    """... the radius being this quantile of the distances of the part's own
+    voxels to the bone over the bone's proximal 40 % ..."""
+
+    junction_cut_ratio: float = 0.0
+    """... and past the plane across the bone through the joint, moved along the
+    bone into the part by this times the radius. The part's voxels behind that
+    plane go to the root."""
+
+    junction_max_radius_ratio: float = 3.0
+    """... A part whose measured radius exceeds this times its prior thickness
+    (the body model's ``thickness.median_ratio`` times stature) keeps the
+    fill's labels: its bone is off its voxels (measured on synth: 0.9-2.3 on
+    correct registrations, 4-15 where a joint or a chain is wrong)."""
+
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)

@@ -43,6 +43,7 @@ from ._labels import fill_labels
 from ._model import BodyModel, default_body_model
 from ._params import RegisterParams
 from ._records import Candidate, Registration
+from ._refine import refine_junction_labels
 from ._sides import decide_sides
 from ._split import repair_curves, split_t_junctions
 
@@ -402,6 +403,7 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     cands = [best] + [_rename_geometric(c, model, seg, chains, stature, params) if i < _RENAME_TOP else c
                       for i, c in enumerate(cands[1:])]
     joints = estimate_joints(model, skel, stature, params)
+    labels, refine_info = refine_junction_labels(pts, labels, model, skel, joints, stature, params)
     missing = tuple(best.terms["missing"])
     merged = {k: v for k, v in best.terms["parts"].items() if len(v["segments"]) > 1}
     leftover = sorted(best.terms["leftover"])
@@ -437,7 +439,7 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     info.update(
         seconds=time.perf_counter() - t0, seconds_enumerate=t_enum - t0, fill=fill_info,
         axes={k: sides[k].tolist() for k in ("up", "forward", "left") if sides[k] is not None},
-        renamed_sides=dict(rename), loop_backs=loops,
+        renamed_sides=dict(rename), loop_backs=loops, junction_refine=refine_info,
     )
     return Registration(
         ok=True, message="; ".join(msg), labels=labels, best=best, candidates=tuple(cands),
