@@ -183,6 +183,54 @@ def figures(folder: str) -> None:
                             title="arms_at_sides: the remainder re-embedded (own eigenmap), truth colours")
 
 
+THIN = dict(thin_part_radius_m=0.07)  # departure F (opt-in), the value measured in docs/segment.md
+
+
+def contact_study(folder: str | None) -> None:
+    """Every synth pose with the thin-part split off and on (departure F); pictures into ``folder``."""
+    import synth
+    from segment import local_thin_mask, plot_segments_3d
+
+    print("thin-part split (departure F): label:purity(size) per segment, off -> on; 2 cm voxelize_body")
+    for pose in synth.POSES:
+        idx, pts, lab = body_nodes(pose, 0.02)
+        row = []
+        for kw in ({}, THIN):
+            seg, t = timed(segment_nodes, idx, pts, SegmentParams(**kw))
+            row.append(f"{len(seg.segments)} segs {t:.2f} s: "
+                       + " ".join(f"{lb}:{p:.2f}({m})" for lb, p, m in _purities(seg, lab)))
+            if folder and kw and pose in ("arms_at_sides", "sit", "walk"):
+                plot_segments_3d(seg, os.path.join(folder, f"{pose}_thin_parts_3d.png"), dpi=60,
+                                 views=((10, -90), (10, 0)), title=f"{pose}, thin parts on: {len(seg.segments)} segments")
+            if folder and not kw and pose == "arms_at_sides":
+                plot_segments_3d(seg, os.path.join(folder, f"{pose}_ours_3d.png"), dpi=60,
+                                 views=((10, -90), (10, 0)), title=f"{pose}, default: {len(seg.segments)} segments")
+        print(f"{pose:>14} off {row[0]}\n{'':>14} on  {row[1]}", flush=True)
+    # the thin mask on the exact voxelisation and on a visual hull of the same body (8-camera ring)
+    import carve
+
+    body = synth.pose_body(synth.default_subject(), "arms_at_sides")
+    rig = synth.ring_rig(8)
+    sil, _ = synth.render(body, rig, labels=True)
+    res = carve.carve_frame(rig, sil, carve.CarveParams(voxel_size_m=0.02))
+    idx, pts, lab = body_nodes("arms_at_sides", 0.02)
+    for name, (i, x, lb) in {"voxelised": (idx, pts, lab),
+                             "carved": (res.grid.occupied_indices(), None, None)}.items():
+        if x is None:
+            x = res.grid.index_to_world(i)
+            lb = body.label_points(x)
+        seg = segment_nodes(i, x)
+        thin = local_thin_mask(seg.node_index, THIN["thin_part_radius_m"] / 0.02)
+        arm = np.isin(lb[np.searchsorted(np.ravel_multi_index(i.T, i.max(0) + 1),
+                                         np.ravel_multi_index(seg.node_index.T, i.max(0) + 1))], (3, 4))
+        print(f"arms_at_sides {name}: {thin[arm].mean():.2f} of arm voxels thin, {thin[~arm].mean():.2f} of others;"
+              f" {seg.n_nodes} voxels", flush=True)
+        if folder:
+            plot_segments_3d(seg, os.path.join(folder, f"arms_at_sides_{name}_thin_mask.png"), labels=thin.astype(int),
+                             dpi=60, views=((10, -90), (60, -90)),
+                             title=f"arms_at_sides, {name}: thin voxels (radius 7 cm) in orange")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="20k and 60k voxels, three poses")
@@ -191,7 +239,12 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=2, help="repeats of the whole segmentation (best kept)")
     ap.add_argument("--dims", type=int, default=SegmentParams().n_dims)
     ap.add_argument("--figures", metavar="DIR", help="write the docs/segment.md pictures and the before/after table")
+    ap.add_argument("--contact", metavar="DIR", nargs="?", const="",
+                    help="every synth pose with the thin-part split off and on (and its pictures into DIR)")
     args = ap.parse_args(argv)
+    if args.contact is not None:
+        contact_study(args.contact or None)
+        return 0
     if args.figures:
         figures(args.figures)
         return 0

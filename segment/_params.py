@@ -110,6 +110,17 @@ class SegmentParams:
     """Hard cap on the number of segments grown."""
     max_rounds: int = 1
     """Rounds of growing; after each, the unassigned nodes are re-embedded (own eigenmap) and grown again (departure)."""
+    thin_part_radius_m: float = 0.0
+    """Off (0) by default. When > 0, before the remainder becomes a segment, its nodes thinner than this
+    radius (metres, for pixels in the points' units: not covered by any ball of this radius that fits
+    inside the nodes) form candidate pieces, split off as segments: limbs fused with the trunk along
+    their length (departure F, see docs: 0.07 gives the arms of ``arms_at_sides`` 0.92-0.93 pure, but
+    arm+thigh pieces in sitting poses, hence off)."""
+    thin_part_buffer_m: float = 0.04
+    """... thin nodes closer than this (metres, as graph hops of one node spacing) to a grown chain are
+    left out (the chains' stubs at the shoulder and hip)."""
+    thin_part_linearity: float = 0.8
+    """... a thin piece is kept when its 3-D points' first principal variance is at least this fraction."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3
@@ -150,6 +161,11 @@ class SegmentParams:
         if not 0 <= self.unassigned_fraction < 1:
             raise EigenbodyError(
                 f"SegmentParams.unassigned_fraction: expected in [0, 1), got {self.unassigned_fraction}"
+            )
+        if self.thin_part_radius_m < 0 or self.thin_part_buffer_m < 0:
+            raise EigenbodyError(
+                f"SegmentParams.thin_part_radius_m, thin_part_buffer_m: expected >= 0, got "
+                f"{self.thin_part_radius_m}, {self.thin_part_buffer_m}"
             )
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")

@@ -16,7 +16,7 @@ from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._spline import fit_curve, grow_chains
 
-__all__ = ["segment_grid", "segment_nodes", "build_end_graph"]
+__all__ = ["segment_grid", "segment_nodes", "build_end_graph", "local_thin_mask"]
 
 
 def segment_grid(grid, params: SegmentParams | None = None, progress=None) -> Segmentation:
@@ -197,6 +197,17 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         # a remainder alone is no evidence of 1-D structure (a solid cube ends here)
         return fail(f"no 1-D structure found: no chain with a strong 1-D structure was grown ({reason})"
                     + comp_msg, idx=idx, pts=pts, Y=Y, lam=lam, n=n, dropped=dropped)
+    n_thin = 0
+    if p.thin_part_radius_m > 0:
+        thin_info: list = []
+        info["thin_parts"] = thin_info
+        for nodes, t, typ in _thin_parts(idx, W, segid, p, n, p.thin_part_radius_m / spacing,
+                                         int(round(p.thin_part_buffer_m / spacing)), thin_info):
+            segid[nodes] = len(types)
+            site[nodes] = t
+            types.append(typ)
+            n_thin += 1
+    info["n_thin_part_segments"] = n_thin
     if p.remainder_segments:
         for nodes, t, typ in _remainder_chains(W, segid, p, n):
             segid[nodes] = len(types)
@@ -222,8 +233,8 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         comp_msg += (f"; warning: the eigen solve did not reach its tolerance (max residual "
                      f"{float(np.max(einfo['residuals'])):.2g} > {einfo['tol_abs']:.2g})")
     msg = (
-        f"{len(segments)} segment(s) ({sum(t == 2 for t in types)} of Type 2, {len(types) - n_grown} from the "
-        f"remainder) from {n} nodes; {n_un} unassigned; growing stopped: {reason}; solver {einfo['solver']}"
+        f"{len(segments)} segment(s) ({sum(t == 2 for t in types)} of Type 2, {n_thin} thin part(s), "
+        f"{len(types) - n_grown - n_thin} from the remainder) from {n} nodes; {n_un} unassigned; growing stopped: {reason}; solver {einfo['solver']}"
         + comp_msg
     )
     return Segmentation(
@@ -285,6 +296,84 @@ def _remainder_chains(W, segid, p: SegmentParams, n):
             t = y[:, 0] * np.sqrt(nodes.size)
         except EigenbodyError:
             t = np.zeros(nodes.size)
+        touching = np.unique(segid[W[nodes].indices])
+        touching = touching[touching >= 0]
+        out.append((nodes, t - t.min(), 2 if touching.size >= 2 else 1))
+    return out
+
+
+def local_thin_mask(node_index: np.ndarray, radius_nodes: float) -> np.ndarray:
+    """Nodes not covered by any ball of ``radius_nodes`` (node spacings) that fits inside the node set.
+
+    The complement of the morphological opening of the occupancy by a ball: a
+    voxel is *thin* when its local thickness (the radius of the largest
+    inscribed ball containing it) is below the radius.
+
+    Parameters
+    ----------
+    node_index : (n, k) int
+        Grid indices of the nodes (k = 2 or 3).
+    radius_nodes : float
+        Ball radius in node spacings.
+
+    Returns
+    -------
+    (n,) bool
+    """
+    from scipy import ndimage
+
+    idx = np.asarray(node_index, dtype=np.int64)
+    pad = int(np.ceil(radius_nodes)) + 2
+    lo = idx.min(axis=0) - pad
+    occ = np.zeros(tuple(idx.max(axis=0) - lo + pad + 1), bool)
+    rel = tuple((idx - lo).T)
+    occ[rel] = True
+    core = ndimage.distance_transform_edt(occ) >= radius_nodes  # centres of balls inside the nodes
+    if not core.any():
+        return np.ones(idx.shape[0], bool)
+    covered = ndimage.distance_transform_edt(~core) <= radius_nodes
+    return ~covered[rel]
+
+
+def _thin_parts(idx, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: int, record: list):
+    """Elongated connected pieces of the free nodes' thin part: limbs fused with the trunk along their length.
+
+    Thin nodes are those of :func:`local_thin_mask`, less those within
+    ``buffer_hops`` graph hops of a grown chain. Each piece of at least ``max(N0, min_segment_fraction n)`` nodes whose 3-D
+    points have a first principal variance fraction >= ``thin_part_linearity``
+    becomes a segment, parameterised by its own Fiedler vector; Type 2 when it
+    touches two or more grown chains.
+    """
+    free = np.flatnonzero(segid < 0)
+    if free.size == 0:
+        return []
+    keep = local_thin_mask(idx, radius_nodes)
+    near = segid >= 0
+    for _ in range(buffer_hops):  # leave out the grown chains' stubs (shoulder, hip)
+        near = near | (W @ near.astype(np.float64) > 0)
+    keep &= ~near
+    thin = free[keep[free]]
+    if thin.size == 0:
+        return []
+    nc, lab = connected_components(W[thin][:, thin].tocsr())
+    min_size = max(p.n0, p.min_segment_fraction * n)
+    out = []
+    for c in range(nc):
+        nodes = thin[lab == c]
+        if nodes.size < min_size:
+            break  # components are sorted by size
+        x = idx[nodes].astype(np.float64)
+        s = np.linalg.svd(x - x.mean(axis=0), compute_uv=False) ** 2
+        lin = float(s[0] / max(s.sum(), 1e-12))
+        record.append({"nodes": int(nodes.size), "linearity": lin, "kept": lin >= p.thin_part_linearity})
+        if lin < p.thin_part_linearity:
+            continue
+        sub = W[nodes][:, nodes].tocsr()
+        try:
+            y, _, _ = laplacian_eigenmap(sub, 1, p)
+            t = y[:, 0] * np.sqrt(nodes.size)
+        except EigenbodyError:
+            continue
         touching = np.unique(segid[W[nodes].indices])
         touching = touching[touching >= 0]
         out.append((nodes, t - t.min(), 2 if touching.size >= 2 else 1))

@@ -73,14 +73,57 @@ def test_open_pose_gives_six_pure_chains(shapes, pose):
         assert np.all(np.diff(s.site_t) >= 0)
 
 
-@pytest.mark.xfail(strict=True, reason="known limitation (docs/segment.md): with the arms fused to the trunk along "
-                   "their length, the first 6 eigenvectors carry no arm mode, so no arm chain is grown")
+@pytest.mark.xfail(strict=True, reason="known limitation (docs/segment.md, 'Contact poses'): with the arms fused "
+                   "to the trunk along their length no arm mode is among the first 6 (or 10) eigenvectors, so no arm "
+                   "chain is grown; the opt-in thin-part split (thin_part_radius_m) separates them on voxelised "
+                   "bodies but is off by default (mixed arm+thigh pieces when sitting; nothing on visual hulls)")
 def test_contact_pose_separates_the_arms(shapes):
     idx, pts, lab = shapes.synth_body("arms_at_sides")
     seg = segment_nodes(idx, pts)
     table = shapes.purity_table(seg, lab)
     arms = [t for t in table if t[2] in (3, 4) and t[3] >= 0.9]
     assert len(arms) == 2, table
+
+
+def test_thin_part_split_separates_arms_fused_along_their_length(shapes):
+    # opt-in departure F: the arms' voxels are not covered by a 7 cm ball inside the body
+    idx, pts, lab = shapes.synth_body("arms_at_sides")
+    p = SegmentParams(thin_part_radius_m=0.07)
+    seg = segment_nodes(idx, pts, p)
+    assert seg.ok, seg.message
+    table = shapes.purity_table(seg, lab)
+    arms = sorted(t[2] for t in table if t[2] in (3, 4) and t[3] >= 0.9)
+    assert arms == [3, 4], table
+    for t in table:
+        if t[2] in (3, 4):
+            # measured 277-279 of the 389 voxels of each arm (the buffer at shoulder and hip stays in the trunk)
+            assert t[1] >= 0.6 * np.sum(lab == t[2]), table
+    assert seg.info["n_thin_part_segments"] == 2
+    # without the split the arms stay in the trunk
+    assert not [t for t in shapes.purity_table(segment_nodes(idx, pts), lab) if t[2] in (3, 4)]
+
+
+def test_thin_part_split_leaves_an_open_pose_unchanged(shapes):
+    idx, pts, _ = shapes.synth_body("t_pose")
+    off = segment_nodes(idx, pts)
+    on = segment_nodes(idx, pts, SegmentParams(thin_part_radius_m=0.07))
+    assert on.info["n_thin_part_segments"] == 0
+    assert np.array_equal(off.segment_id, on.segment_id)
+
+
+def test_local_thin_mask_on_a_rod_beside_a_slab():
+    # a 2-voxel-radius rod fused along its length to a thick slab: only the rod is thin
+    from segment import local_thin_mask
+
+    occ = np.zeros((30, 20, 20), bool)
+    occ[2:16, 2:18, 2:18] = True  # slab, 14 voxels thick
+    x, y = np.mgrid[0:30, 0:20]
+    occ[((x - 18) ** 2 + (y - 10) ** 2 <= 4.5)[:, :, None] & (np.arange(20) >= 2)[None, None, :]] = True
+    idx = np.argwhere(occ)
+    thin = local_thin_mask(idx, 3.5)
+    assert thin[idx[:, 0] >= 16].all()  # the rod, including its contact layer
+    middle = (idx[:, 0] >= 4) & (idx[:, 0] <= 13)
+    assert thin[middle].mean() < 0.1  # only the slab's edges (not covered by a ball either) are thin
 
 
 def test_loop_back_contact_separates_the_arms(shapes):
