@@ -200,10 +200,10 @@ def contact_study(folder: str | None) -> None:
             row.append(f"{len(seg.segments)} segs {t:.2f} s: "
                        + " ".join(f"{lb}:{p:.2f}({m})" for lb, p, m in _purities(seg, lab)))
             if folder and kw and pose in ("arms_at_sides", "sit", "walk"):
-                plot_segments_3d(seg, os.path.join(folder, f"{pose}_thin_parts_3d.png"), dpi=60,
+                plot_segments_3d(seg, os.path.join(folder, f"{pose}_thin_parts_3d.png"), dpi=80,
                                  views=((10, -90), (10, 0)), title=f"{pose}, thin parts on: {len(seg.segments)} segments")
             if folder and not kw and pose == "arms_at_sides":
-                plot_segments_3d(seg, os.path.join(folder, f"{pose}_ours_3d.png"), dpi=60,
+                plot_segments_3d(seg, os.path.join(folder, f"{pose}_ours_3d.png"), dpi=80,
                                  views=((10, -90), (10, 0)), title=f"{pose}, default: {len(seg.segments)} segments")
         print(f"{pose:>14} off {row[0]}\n{'':>14} on  {row[1]}", flush=True)
     # the thin mask on the exact voxelisation and on a visual hull of the same body (8-camera ring)
@@ -227,8 +227,8 @@ def contact_study(folder: str | None) -> None:
               f" {seg.n_nodes} voxels", flush=True)
         if folder:
             plot_segments_3d(seg, os.path.join(folder, f"arms_at_sides_{name}_thin_mask.png"), labels=thin.astype(int),
-                             dpi=60, views=((10, -90), (60, -90)),
-                             title=f"arms_at_sides, {name}: thin voxels (radius 7 cm) in orange")
+                             dpi=80, views=((10, -90), (10, 0)),
+                             title=f"arms_at_sides, {name}: thin voxels (radius 7 cm) in colour, others grey")
 
 
 def main(argv=None) -> int:
