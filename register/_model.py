@@ -29,6 +29,7 @@ from capture import EigenbodyError
 
 __all__ = [
     "LogNormalPrior",
+    "RisePrior",
     "PartSpec",
     "JointSpec",
     "AxisCue",
@@ -48,6 +49,19 @@ class LogNormalPrior:
     """log(value / stature) ~ Normal(log(median_ratio), sigma**2)."""
 
     median_ratio: float
+    sigma: float
+
+
+@dataclass(frozen=True)
+class RisePrior:
+    """cos(chord, world up) ~ Normal(mean, sigma**2), chord from proximal to distal end.
+
+    The world frame has +z up (docs/conventions.md); this is what tells a
+    standing body from one registered upside down, which nothing in the
+    paper's Eq. 1 does.
+    """
+
+    mean: float
     sigma: float
 
 
@@ -73,6 +87,10 @@ class PartSpec:
         Name of the mirrored partner (left/right pair), or ``None``.
     side : str or None
         ``"left"`` or ``"right"`` for a mirrored part (the subject's own side).
+    rise : RisePrior or None
+        Prior on which way the part points in the world: the cosine between
+        its proximal-to-distal chord and world up (``RegisterParams.up_world``).
+        ``None`` = any direction (the human arms).
     """
 
     name: str
@@ -83,6 +101,7 @@ class PartSpec:
     thickness: LogNormalPrior
     mirror: str | None = None
     side: str | None = None
+    rise: RisePrior | None = None
 
 
 @dataclass(frozen=True)
@@ -316,6 +335,16 @@ def _prior(d, where: str) -> LogNormalPrior:
         ) from exc
 
 
+def _rise(d, where: str) -> RisePrior:
+    try:
+        r = RisePrior(float(d["mean"]), float(d["sigma"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise EigenbodyError(f"{where}: expected {{'mean': number, 'sigma': number}}, found {d!r}") from exc
+    if not (-1.0 <= r.mean <= 1.0) or r.sigma <= 0:
+        raise EigenbodyError(f"{where}: mean must be in [-1, 1] and sigma > 0, found {d!r}")
+    return r
+
+
 def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
     """Build a :class:`BodyModel` from the JSON structure documented in docs/register.md."""
     if not isinstance(d, dict):
@@ -334,6 +363,7 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 thickness=_prior(p["thickness"], where + ".thickness"),
                 mirror=p.get("mirror"),
                 side=p.get("side"),
+                rise=None if p.get("rise") is None else _rise(p["rise"], where + ".rise"),
             ))
         joints = tuple(
             JointSpec(

@@ -153,6 +153,13 @@ class RegisterParams:
     fill's labels: its bone is off its voxels (measured on synth: 0.9-2.3 on
     correct registrations, 4-15 where a joint or a chain is wrong)."""
 
+    upright_weight: float = 1.0
+    """Weight of the world-up term: each part with a ``rise`` prior in the body
+    model adds ``upright_weight * log N(cos; mean, sigma)`` for the cosine
+    between its proximal-to-distal chord and world +z (docs/conventions.md).
+    Without it Eq. 1 cannot tell a body from the same body upside down
+    (arms as legs, head as trunk). 0 switches it off (the paper's Eq. 1)."""
+
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)

@@ -113,6 +113,25 @@ class _Scorer:
                                math.log(p.thickness.median_ratio), p.thickness.sigma)
                       for p in model.parts}
         self.log_missing = math.log(max(params.missing_part_probability, 1e-300))
+        # world-up term per (part, chain, orientation): the chain's chord from
+        # end 0 to end 1, as a cosine with world +z
+        self.rise = {p.name: p.rise for p in model.parts if p.rise is not None}
+        self.chord_up = []
+        for c in chains:
+            a = seg.segments[c.ends[0].segment_id].ends_world[c.ends[0].end]
+            b = seg.segments[c.ends[1].segment_id].ends_world[c.ends[1].end]
+            d = np.asarray(b, float) - np.asarray(a, float)
+            n = float(np.linalg.norm(d))
+            self.chord_up.append(float(d[2]) / n if n > 1e-9 and np.isfinite(n) else 0.0)
+
+    def upright(self, name: str, ck: int, o: int) -> float:
+        """log of the world-up prior of chain ``ck`` as part ``name``, proximal end ``o``."""
+        r = self.rise.get(name)
+        if r is None or self.params.upright_weight == 0:
+            return 0.0
+        c = self.chord_up[ck] if o == 0 else -self.chord_up[ck]
+        z = (c - r.mean) / r.sigma
+        return -0.5 * self.params.upright_weight * z * z
 
     def stature_of(self, assigned: dict[str, tuple[int, int]]) -> float:
         """Stature fitted to the assigned chain lengths (weighted mean of log ratios)."""
@@ -147,7 +166,8 @@ class _Scorer:
             zl = (self.log_len[ck] - log_s - lm) / ls
             zt = (self.log_thick[ck] - log_s - tm) / ts
             lp = -0.5 * (zl * zl + zt * zt)
-            logp += lp + self.log_join[ck]
+            lu = self.upright(name, ck, o)
+            logp += lp + lu + self.log_join[ck]
             ends = self.chain_ends[ck]
             junction_of[ends[o]] = spec.proximal_junction
             junction_of[ends[1 - o]] = spec.distal_junction
@@ -164,6 +184,7 @@ class _Scorer:
                     "chain": ck, "orientation": o,
                     "length_m": c.length_m, "thickness_m": c.thickness_m,
                     "z_length": zl, "z_thickness": zt, "p": math.exp(lp),
+                    "p_upright": math.exp(lu),
                 }
         for pa in attach.values():
             logp += math.log(max(pa, 1e-300))
@@ -277,7 +298,8 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
                 if j is not None:
                     at_junction.setdefault(j, []).append(e)
                     added.append(j)
-            step = math.log(max(pa, 1e-300)) + scorer.log_join[ck] + part_term(name, ck)
+            step = (math.log(max(pa, 1e-300)) + scorer.log_join[ck] + part_term(name, ck)
+                    + scorer.upright(name, ck, o))
             rec(i + 1, assigned, attach, used | scorer.chain_segs[ck], at_junction, bound + step)
             for j in added:
                 at_junction[j].pop()

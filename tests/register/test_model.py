@@ -42,6 +42,8 @@ def test_toml_and_json_give_the_same_model(tmp_path):
             lines.append(f'distal_junction = "{p["distal_junction"]}"')
         for k in ("length", "thickness"):
             lines.append(f"{k} = {{ median_ratio = {p[k]['median_ratio']}, sigma = {p[k]['sigma']} }}")
+        if p.get("rise"):
+            lines.append(f"rise = {{ mean = {p['rise']['mean']}, sigma = {p['rise']['sigma']} }}")
     path = tmp_path / "h.toml"
     path.write_text("\n".join(lines) + "\n")
     m = register.load_body_model(path)
