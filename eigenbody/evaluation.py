@@ -226,10 +226,15 @@ def run_case(case: Case, config: Config, baselines: Sequence[str] = (), model=No
         write_frame_outputs(res, cap.rig, frame, Path(pictures_dir) / case.case_id, config, fs)
     for name in baselines:
         t1 = time.perf_counter()
-        if res.segmentation is None or not res.segmentation.ok:
+        # the baselines need the method's nodes (and, for k-means, its eigenmap), not its
+        # chains: they still run when the spline growing found none
+        sg = res.segmentation
+        usable = sg is not None and sg.n_nodes > 0 and (
+            name != "kmeans" or (sg.embedding.shape[0] == sg.n_nodes and np.any(sg.embedding)))
+        if not usable:
             empty = np.zeros(len(res.points_world), np.uint8)
             bfs = score_frame(res.points_world, empty, None, frame.truth)
-            rows.append(_score_row(case, name, bfs, False, f"{name}: no eigenmap ({res.message})", {}))
+            rows.append(_score_row(case, name, bfs, False, f"{name}: no nodes or eigenmap ({res.message})", {}))
             continue
         try:
             bseg = bl.segment_baseline(name, res.segmentation, segment_params=config["segment"])
