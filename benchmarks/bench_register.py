@@ -107,7 +107,7 @@ def _draw_before_after(path, grid, labels_off, labels_on, truth, title):
         col = colours[lab[o]].copy()
         wrong = lab[o] != truth[o]
         col[wrong] = (0.0, 0.0, 0.0)
-        ax.scatter(c[o] @ side, c[o] @ up, c=col, s=3, marker="s", linewidths=0)
+        ax.scatter(c[o] @ side, c[o] @ up, c=col, s=7, marker="s", linewidths=0)
         ax.set_title(f"{name}: accuracy {np.mean(lab == truth):.3f}\n(black = label differs from synth truth)",
                      fontsize=9)
         ax.set_aspect("equal")
