@@ -199,13 +199,24 @@ def contact_study(folder: str | None) -> None:
             seg, t = timed(segment_nodes, idx, pts, SegmentParams(**kw))
             row.append(f"{len(seg.segments)} segs {t:.2f} s: "
                        + " ".join(f"{lb}:{p:.2f}({m})" for lb, p, m in _purities(seg, lab)))
-            if folder and kw and pose in ("arms_at_sides", "sit", "walk"):
+            if folder and kw and pose in ("arms_at_sides", "walk"):
                 plot_segments_3d(seg, os.path.join(folder, f"{pose}_thin_parts_3d.png"), dpi=80,
                                  views=((10, -90), (10, 0)), title=f"{pose}, thin parts on: {len(seg.segments)} segments")
             if folder and not kw and pose == "arms_at_sides":
                 plot_segments_3d(seg, os.path.join(folder, f"{pose}_ours_3d.png"), dpi=80,
                                  views=((10, -90), (10, 0)), title=f"{pose}, default: {len(seg.segments)} segments")
         print(f"{pose:>14} off {row[0]}\n{'':>14} on  {row[1]}", flush=True)
+    print("other subjects (synth.random_subject), chains off -> on")
+    for sub in (1, 2, 3):
+        for pose in ("arms_at_sides", "walk", "sit", "hand_on_knee"):
+            body = synth.pose_body(synth.random_subject(sub), synth.POSES[pose])
+            origin, occ, lab_g = synth.voxelize_body(body, 0.02)
+            idx = np.argwhere(occ).astype(np.int64)
+            pts, lab = origin + 0.02 * idx, lab_g[occ]
+            row = [" ".join(f"{lb}:{p:.2f}({m})" for lb, p, m in _purities(segment_nodes(idx, pts, SegmentParams(**kw)),
+                                                                           lab)) for kw in ({}, THIN)]
+            print(f"  subject {sub} {pose:>14}: " + ("same" if row[0] == row[1] else f"{row[0]}\n{'':>27}-> {row[1]}"),
+                  flush=True)
     # the thin mask on the exact voxelisation and on a visual hull of the same body (8-camera ring)
     import carve
 

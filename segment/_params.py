@@ -114,13 +114,16 @@ class SegmentParams:
     """Off (0) by default. When > 0, before the remainder becomes a segment, its nodes thinner than this
     radius (metres, for pixels in the points' units: not covered by any ball of this radius that fits
     inside the nodes) form candidate pieces, split off as segments: limbs fused with the trunk along
-    their length (departure F, see docs: 0.07 gives the arms of ``arms_at_sides`` 0.92-0.93 pure, but
-    arm+thigh pieces in sitting poses, hence off)."""
+    their length (departure F, see docs: 0.07 gives the arms of the default subject's ``arms_at_sides``
+    0.92-0.93 pure, but not those of other subjects nor of a visual hull, hence off)."""
     thin_part_buffer_m: float = 0.04
     """... thin nodes closer than this (metres, as graph hops of one node spacing) to a grown chain are
     left out (the chains' stubs at the shoulder and hip)."""
     thin_part_linearity: float = 0.8
     """... a thin piece is kept when its 3-D points' first principal variance is at least this fraction."""
+    thin_part_max_spread: float = 0.5
+    """... and when its voxels' mean distance from its own 3-D skeleton curve is at most this fraction of
+    thin_part_radius_m (one limb; a hand resting on a thigh makes a branched arm+thigh piece)."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3

@@ -201,7 +201,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     if p.thin_part_radius_m > 0:
         thin_info: list = []
         info["thin_parts"] = thin_info
-        for nodes, t, typ in _thin_parts(idx, W, segid, p, n, p.thin_part_radius_m / spacing,
+        for nodes, t, typ in _thin_parts(idx, pts, Y, W, segid, p, n, p.thin_part_radius_m / spacing,
                                          int(round(p.thin_part_buffer_m / spacing)), thin_info):
             segid[nodes] = len(types)
             site[nodes] = t
@@ -335,13 +335,14 @@ def local_thin_mask(node_index: np.ndarray, radius_nodes: float) -> np.ndarray:
     return ~covered[rel]
 
 
-def _thin_parts(idx, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: int, record: list):
+def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: int, record: list):
     """Elongated connected pieces of the free nodes' thin part: limbs fused with the trunk along their length.
 
     Thin nodes are those of :func:`local_thin_mask`, less those within
     ``buffer_hops`` graph hops of a grown chain. Each piece of at least ``max(N0, min_segment_fraction n)`` nodes whose 3-D
     points have a first principal variance fraction >= ``thin_part_linearity``
-    becomes a segment, parameterised by its own Fiedler vector; Type 2 when it
+    and whose voxels lie on average within ``thin_part_max_spread *
+    thin_part_radius_m`` of its own 3-D skeleton curve becomes a segment, parameterised by its own Fiedler vector; Type 2 when it
     touches two or more grown chains.
     """
     free = np.flatnonzero(segid < 0)
@@ -365,7 +366,8 @@ def _thin_parts(idx, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: i
         x = idx[nodes].astype(np.float64)
         s = np.linalg.svd(x - x.mean(axis=0), compute_uv=False) ** 2
         lin = float(s[0] / max(s.sum(), 1e-12))
-        record.append({"nodes": int(nodes.size), "linearity": lin, "kept": lin >= p.thin_part_linearity})
+        rec = {"nodes": int(nodes.size), "linearity": lin, "kept": False}
+        record.append(rec)
         if lin < p.thin_part_linearity:
             continue
         sub = W[nodes][:, nodes].tocsr()
@@ -374,6 +376,15 @@ def _thin_parts(idx, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: i
             t = y[:, 0] * np.sqrt(nodes.size)
         except EigenbodyError:
             continue
+        # one limb lies close to its own skeleton curve; two limbs in contact (a hand on a
+        # thigh) make a branched piece whose curve follows one branch only
+        site_tmp = np.full(n, np.nan)
+        site_tmp[nodes] = t
+        spread = _make_segment(0, 1, nodes, site_tmp, pts, Y, p).mean_thickness_m
+        rec["spread"] = float(spread)
+        if spread > p.thin_part_max_spread * p.thin_part_radius_m:
+            continue
+        rec["kept"] = True
         touching = np.unique(segid[W[nodes].indices])
         touching = touching[touching >= 0]
         out.append((nodes, t - t.min(), 2 if touching.size >= 2 else 1))

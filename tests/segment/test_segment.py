@@ -75,8 +75,8 @@ def test_open_pose_gives_six_pure_chains(shapes, pose):
 
 @pytest.mark.xfail(strict=True, reason="known limitation (docs/segment.md, 'Contact poses'): with the arms fused "
                    "to the trunk along their length no arm mode is among the first 6 (or 10) eigenvectors, so no arm "
-                   "chain is grown; the opt-in thin-part split (thin_part_radius_m) separates them on voxelised "
-                   "bodies but is off by default (mixed arm+thigh pieces when sitting; nothing on visual hulls)")
+                   "chain is grown; the opt-in thin-part split (thin_part_radius_m) separates them on the default "
+                   "subject's voxelisation only, so it is off (not on random subjects 1-3, nothing on visual hulls)")
 def test_contact_pose_separates_the_arms(shapes):
     idx, pts, lab = shapes.synth_body("arms_at_sides")
     seg = segment_nodes(idx, pts)
@@ -101,6 +101,16 @@ def test_thin_part_split_separates_arms_fused_along_their_length(shapes):
     assert seg.info["n_thin_part_segments"] == 2
     # without the split the arms stay in the trunk
     assert not [t for t in shapes.purity_table(segment_nodes(idx, pts), lab) if t[2] in (3, 4)]
+
+
+def test_thin_part_split_rejects_an_arm_resting_on_a_thigh(shapes):
+    # sitting with the hands on the thighs: arm + thigh make one thin, elongated but branched piece
+    idx, pts, _ = shapes.synth_body("sit")
+    p = SegmentParams(thin_part_radius_m=0.07)
+    seg = segment_nodes(idx, pts, p)
+    assert seg.info["n_thin_part_segments"] == 0
+    pieces = seg.info["thin_parts"]
+    assert pieces and all(r["spread"] > p.thin_part_max_spread * p.thin_part_radius_m for r in pieces), pieces
 
 
 def test_thin_part_split_leaves_an_open_pose_unchanged(shapes):
