@@ -153,6 +153,16 @@ class RegisterParams:
     fill's labels: its bone is off its voxels (measured on synth: 0.9-2.3 on
     correct registrations, 4-15 where a joint or a chain is wrong)."""
 
+    junction_depth_test: bool = True
+    """... and (when True) no deeper in the body (its distance to the nearest
+    empty voxel) than the tube explains (radius minus its distance to the
+    bone) plus ``junction_depth_margin_voxels``: a voxel deeper than that lies
+    inside something larger (the pelvis beside the top of the thigh) and stays
+    the root's, as in "a point belongs to the solid it lies deepest in" ..."""
+
+    junction_depth_margin_voxels: float = 1.0
+    """... the margin of that depth test, in voxels."""
+
     upright_weight: float = 1.0
     """Weight of the world-up term: each part with a ``rise`` prior in the body
     model adds ``upright_weight * log N(cos; mean, sigma)`` for the cosine

@@ -12,6 +12,10 @@ part's when it lies inside the part's tube around the bone (radius measured
 from the part's own voxels) and past the plane through the joint across the
 bone; voxels of the part outside that plane go back to the root. Where tubes of
 two parts overlap the one whose axis is nearer (relative to its radius) wins.
+A voxel lying deeper in the body (its distance to the nearest empty voxel)
+than the tube explains stays the root's: it is inside something larger (the
+pelvis beside the top of the thigh), as in synth's rule that a point belongs
+to the solid it lies deepest in.
 This is a nearest-bone ("skinning") assignment restricted to the junction
 regions; it is a departure from the paper (see docs/register.md).
 """
@@ -52,6 +56,28 @@ def distance_to_polyline(points: np.ndarray, poly: np.ndarray) -> tuple[np.ndarr
     return d, arc0[k] + u[rows, k] * seg_len[k]
 
 
+def body_depth(node_index: np.ndarray, spacing_m: float, which: np.ndarray,
+               reach_m: float) -> np.ndarray:
+    """Distance (m,) of the nodes ``which`` to the nearest empty voxel (metres, less half a voxel).
+
+    Exact up to ``reach_m``: the distance transform runs on the box around
+    those nodes grown by ``reach_m`` only (larger depths come out at least
+    ``reach_m``).
+    """
+    from scipy import ndimage
+
+    idx = np.asarray(node_index, np.int64)
+    pad = int(np.ceil(reach_m / spacing_m)) + 2
+    lo = idx[which].min(axis=0) - pad
+    hi = idx[which].max(axis=0) + pad
+    inbox = np.all((idx >= lo) & (idx <= hi), axis=1)
+    rel = idx[inbox] - lo + 1
+    occ = np.zeros(tuple(hi - lo + 3), bool)
+    occ[tuple(rel.T)] = True
+    edt = ndimage.distance_transform_edt(occ)
+    return edt[tuple((idx[which] - lo + 1).T)] * spacing_m - 0.5 * spacing_m
+
+
 def _proximal_joint(model: BodyModel, part: str, joints: dict):
     for spec in model.joints:
         if spec.part == part and spec.kind in ("along", "proximal") and spec.name in joints:
@@ -79,7 +105,8 @@ def _bone(curve: np.ndarray, joint: np.ndarray, n_max: int = 16) -> np.ndarray:
 
 def refine_junction_labels(points_world: np.ndarray, labels: np.ndarray, model: BodyModel,
                            skeleton_world: dict, joints_world: dict, stature_m: float,
-                           params: RegisterParams) -> tuple[np.ndarray, dict]:
+                           params: RegisterParams, node_index: np.ndarray | None = None,
+                           spacing_m: float = 0.0) -> tuple[np.ndarray, dict]:
     """Relabel the voxels around each non-root part's proximal joint by the part's tube.
 
     Parameters
@@ -94,9 +121,15 @@ def refine_junction_labels(points_world: np.ndarray, labels: np.ndarray, model: 
     joints_world : dict joint name -> (3,) float64
     stature_m : float
     params : RegisterParams
-        ``junction_region_ratio``, ``junction_radius_scale``,
+        ``junction_region_ratio``, ``junction_radius_scale``, ``junction_depth_test``,
+        ``junction_depth_margin_voxels``,
         ``junction_cut_ratio``, ``junction_radius_quantile``,
         ``junction_max_radius_ratio``.
+
+    node_index : (n, 3) int, optional
+        The nodes' voxel indices (``Segmentation.node_index``), for the depth test.
+    spacing_m : float
+        Voxel size in metres (with ``node_index``).
 
     Returns
     -------
@@ -111,6 +144,8 @@ def refine_junction_labels(points_world: np.ndarray, labels: np.ndarray, model: 
     pts = np.asarray(points_world, np.float64)
     if len(pts) == 0 or pts.ndim != 2 or pts.shape[1] != 3 or params.junction_region_ratio <= 0:
         return out, info
+    depth_test = node_index is not None and spacing_m > 0 and params.junction_depth_test \
+        and len(node_index) == len(pts)
     root = model.root.name
     ids = dict(model.label_ids)
     root_id = ids[root]
@@ -166,6 +201,16 @@ def refine_junction_labels(points_world: np.ndarray, labels: np.ndarray, model: 
         past = t >= params.junction_cut_ratio * radius
         score = dist / (params.junction_radius_scale * radius)
         inside = past & (score <= 1.0)
+        if depth_test and inside.any():
+            # synth's (and anatomy's) rule: a point belongs to the solid it lies deepest in.
+            # Past the joint plane and in the tube, the tube explains a depth of
+            # (radius - distance to the bone); a voxel lying deeper in the body than that
+            # is inside something larger (the pelvis beside the top of the thigh): root's.
+            limb_depth = params.junction_radius_scale * radius - dist
+            margin = params.junction_depth_margin_voxels * spacing_m
+            sel = np.flatnonzero(inside)
+            depth = body_depth(node_index, spacing_m, cand[sel], float(limb_depth[sel].max()) + margin)
+            inside[sel] = depth <= limb_depth[sel] + margin
         c_in = cand[inside]
         better = score[inside] < best_score[c_in]
         best_score[c_in[better]] = score[inside][better]

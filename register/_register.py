@@ -39,7 +39,7 @@ from segment import ChainEnd, Segmentation
 
 from ._chains import Chain, build_chains, connection_table
 from ._joints import estimate_joints, skeleton_of
-from ._labels import fill_labels
+from ._labels import _spacing, fill_labels
 from ._model import BodyModel, default_body_model
 from ._params import RegisterParams
 from ._records import Candidate, Registration
@@ -425,7 +425,8 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     cands = [best] + [_rename_geometric(c, model, seg, chains, stature, params) if i < _RENAME_TOP else c
                       for i, c in enumerate(cands[1:])]
     joints = estimate_joints(model, skel, stature, params)
-    labels, refine_info = refine_junction_labels(pts, labels, model, skel, joints, stature, params)
+    labels, refine_info = refine_junction_labels(pts, labels, model, skel, joints, stature, params,
+                                                 seg.node_index, _spacing(seg))
     missing = tuple(best.terms["missing"])
     merged = {k: v for k, v in best.terms["parts"].items() if len(v["segments"]) > 1}
     leftover = sorted(best.terms["leftover"])

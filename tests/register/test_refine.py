@@ -89,3 +89,35 @@ def test_refinement_raises_label_accuracy_on_synth(pose):
     assert acc_on > acc_off + 0.01, (acc_off, acc_on)
     leg_truth = np.isin(truth, (5, 6))
     assert np.mean(on.labels[leg_truth] == truth[leg_truth]) > np.mean(off.labels[leg_truth] == truth[leg_truth])
+
+
+def test_depth_test_keeps_voxels_deep_inside_the_root():
+    """The leg's tube runs into a wide pelvis: its voxels there lie deeper in the body than the
+    tube explains (inside something larger), so they stay the root's; off, the tube takes them."""
+    g = np.arange(-0.3, 0.3 + 1e-9, 0.02)
+    z = np.arange(-0.6, 0.5 + 1e-9, 0.02)
+    x, y, zz = np.meshgrid(g, g, z, indexing="ij")
+    idx = np.stack(np.meshgrid(np.arange(len(g)), np.arange(len(g)), np.arange(len(z)), indexing="ij"),
+                   axis=-1).reshape(-1, 3)
+    p = np.stack([x.ravel(), y.ravel(), zz.ravel()], axis=1)
+    hip = np.array([0.07, 0.0, 0.02])
+    pelvis = (np.hypot(p[:, 0], p[:, 1]) <= 0.25) & (p[:, 2] >= -0.12)
+    leg = (np.hypot(p[:, 0] - hip[0], p[:, 1] - hip[1]) <= 0.06) & (p[:, 2] <= hip[2])
+    keep = pelvis | leg
+    p, idx, pelvis, leg = p[keep], idx[keep], pelvis[keep], leg[keep]
+    labels = np.where(leg & ~pelvis, 5, 1).astype(np.uint8)
+    skel = {"trunk": np.array([[0.0, 0, 0.0], [0.0, 0, 0.5]]),
+            "left_leg": np.array([[hip[0], 0, -0.14], [hip[0], 0, -0.6]])}
+    model = register.default_body_model()
+    kw = dict(node_index=idx, spacing_m=0.02)
+    on, _ = refine_junction_labels(p, labels, model, skel, {"left_hip": hip}, 1.7,
+                                   register.RegisterParams(), **kw)
+    off, _ = refine_junction_labels(p, labels, model, skel, {"left_hip": hip}, 1.7,
+                                    register.RegisterParams(junction_depth_test=False), **kw)
+    inside_pelvis = leg & pelvis & (p[:, 2] > -0.08)
+    assert inside_pelvis.sum() > 50
+    assert np.mean(off[inside_pelvis] == 5) > 0.8
+    assert np.mean(on[inside_pelvis] == 1) > 0.8
+    # the free part of the leg is untouched either way
+    free = leg & ~pelvis
+    assert np.all(on[free] == 5) and np.all(off[free] == 5)
