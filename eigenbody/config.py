@@ -80,7 +80,7 @@ class PipelineParams:
     mesh: bool = True
     overlay_cameras: int = 2
     clean_silhouettes: bool = False
-    min_voxel_neighbours: int = 4
+    min_voxel_neighbours: int = 6
 
 
 # section name -> (module, class name). Imported lazily so that the stages'
