@@ -75,8 +75,16 @@ def _spacing(seg: Segmentation) -> float:
 
 
 def fill_labels(seg: Segmentation, model: BodyModel, cand: Candidate, part_nodes: dict,
-                stature_m: float, params: RegisterParams):
-    """(n,) uint8 labels as *model part index + 1* (not yet renamed left/right), and fill info."""
+                stature_m: float, params: RegisterParams, split_from=None):
+    """(n,) uint8 labels as *model part index + 1* (not yet renamed left/right), and fill info.
+
+    ``split_from`` (segment id -> id of the input segment it was cut from, see
+    ``register._split``) lets a left-out piece of a chain that register itself
+    cut at a T-junction be filled whatever its length: the other piece of the
+    same input segment plays a part, so the remainder is that part's
+    neighbourhood (typically the pelvis below a leg's junction), not an
+    unexplained structure.
+    """
     n = seg.n_nodes
     lab = np.zeros(n, np.uint8)
     index = {name: i + 1 for i, name in enumerate(model.part_names)}
@@ -85,9 +93,14 @@ def fill_labels(seg: Segmentation, model: BodyModel, cand: Candidate, part_nodes
     fillable = lab == 0
     leftover = cand.terms.get("leftover", {})
     absorbed = 0
+    used_origins = set()
+    if split_from is not None:
+        for terms in cand.terms.get("parts", {}).values():
+            used_origins.update(split_from[int(x)] for x in terms.get("segments", ()))
     for sid in leftover:
         s = seg.segments[sid]
-        if s.length_m > params.absorb_max_length_ratio * stature_m:
+        cut_piece = split_from is not None and split_from[int(sid)] in used_origins
+        if s.length_m > params.absorb_max_length_ratio * stature_m and not cut_piece:
             fillable[np.asarray(s.nodes, np.int64)] = False
         else:
             absorbed += 1

@@ -410,7 +410,8 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
 
     # geometry of the best candidate, before the left/right naming
     skel, part_nodes = skeleton_of(seg, model, best, chains)
-    labels_idx, fill_info = fill_labels(seg, model, best, part_nodes, stature, params)
+    labels_idx, fill_info = fill_labels(seg, model, best, part_nodes, stature, params,
+                                        split_origin)
     pts = np.asarray(seg.points_world, np.float64)
     part_points = {name: pts[labels_idx == i + 1] for i, name in enumerate(model.part_names)}
     sides = decide_sides(model, skel, part_points, stature, params)
