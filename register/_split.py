@@ -100,6 +100,10 @@ def split_t_junctions(seg: Segmentation, params: RegisterParams):
         for o in seg.segments:
             if o.segment_id == s.segment_id:
                 continue
+            if o.seg_type == 2:
+                # a Type 2 segment's ends touching a chain's middle are its
+                # loop-back contacts (a hand on the hip), not a junction to cut at
+                continue
             for e in (0, 1):
                 if joined.get((ChainEnd(o.segment_id, e), s.segment_id), 0.0) >= params.merge_min_probability:
                     continue  # already joined to one of the chain's ends: an ordinary junction

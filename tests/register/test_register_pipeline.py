@@ -15,7 +15,7 @@ import carve
 import register
 import segment
 import synth
-from capture import PARTS
+from capture import PART_IDS, PARTS
 
 VOXEL_M = 0.03
 OPEN_POSES = sorted(p for p, c in synth.POSE_CLASS.items() if c == "open")
@@ -103,3 +103,30 @@ def test_quadruped_through_segment():
     found = {names[o - 1] for o in owners}
     assert got == {name: {name} for name in found}, reg.message
     assert set(reg.missing_parts) == set(names) - found, reg.message
+
+
+@pytest.mark.slow
+def test_hands_on_hips_loop_back_through_segment():
+    """The paper's loop-back case end to end: segment grows each arm as a Type 2
+    chain (hand touching the hip), and register breaks it at the hand."""
+    vs = 0.02
+    body = synth.pose_body(synth.default_subject(), "hands_on_hips", (0.0, 0.0, 0.0), 0.0)
+    origin, occ, lab = synth.voxelize_body(body, vs)
+    seg = segment.segment_grid(carve.VoxelGrid(origin, vs, occ))
+    tl = lab[tuple(seg.node_index.T)].astype(np.int64)
+    arm_types = {}
+    for s in seg.segments:
+        counts = np.bincount(tl[s.nodes], minlength=7)
+        part = PARTS[int(np.argmax(counts)) - 1]
+        if part.endswith("_arm") and counts.max() / len(s.nodes) >= 0.9:
+            arm_types[part] = s.seg_type
+    assert arm_types == {"left_arm": 2, "right_arm": 2}, seg.message
+    reg = register.register(seg)
+    assert reg.ok and not reg.missing_parts, reg.message
+    assert {"left_arm", "right_arm"} <= set(reg.info["loop_backs"]), reg.message
+    for part in ("left_arm", "right_arm"):
+        mask = tl == PART_IDS[part]
+        assert np.mean(reg.labels[mask] == PART_IDS[part]) > 0.85, (part, reg.message)
+    assert reg.left_right_confident, reg.message
+    assert np.mean(reg.labels == tl) > 0.85, reg.message
+
