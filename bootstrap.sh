@@ -56,7 +56,8 @@ fi
 export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-osmesa}"
 case "$verb" in
   demo)
-    exec .venv/bin/eigenbody demo "$@"
+    # the demo writes its own folder; a re-run replaces it (pass --out to keep several)
+    exec .venv/bin/eigenbody demo --out demo-output --overwrite "$@"
     ;;
   test)
     .venv/bin/ruff check .
