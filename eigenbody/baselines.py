@@ -289,7 +289,7 @@ def segmentation_from_partition(segmentation, segment_id: np.ndarray, site_t: np
     # The record builder is segment's private helper (segment exposes build_end_graph but
     # not yet the per-segment builder); using it keeps curve and thickness definitions
     # identical to the method's.
-    from segment._segment import _make_segment
+    from segment import build_segment
 
     seg_id = np.asarray(segment_id, np.int64).copy()
     ids = [i for i in np.unique(seg_id) if i >= 0]
@@ -299,7 +299,7 @@ def segmentation_from_partition(segmentation, segment_id: np.ndarray, site_t: np
     pts = segmentation.points_world
     Y = segmentation.embedding
     segments = tuple(
-        _make_segment(i, 1, np.flatnonzero(seg_id == i), site, pts, Y, segment_params)
+        build_segment(i, 1, np.flatnonzero(seg_id == i), site, pts, Y, segment_params)
         for i in range(len(ids))
     )
     for sg in segments:

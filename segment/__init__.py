@@ -9,7 +9,7 @@ from ._graph import build_graph, connected_components
 from ._params import SegmentParams
 from ._plot import plot_eigenspace, plot_segments_3d
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
-from ._segment import build_end_graph, local_thin_mask, segment_grid, segment_nodes
+from ._segment import build_end_graph, build_segment, local_thin_mask, segment_grid, segment_nodes
 
 __all__ = [
     "SegmentParams",
@@ -21,6 +21,7 @@ __all__ = [
     "segment_grid",
     "segment_nodes",
     "build_end_graph",
+    "build_segment",
     "local_thin_mask",
     "plot_eigenspace",
     "plot_segments_3d",

@@ -410,6 +410,40 @@ def _assign_leftovers(W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, max
                 q.append(int(j))
 
 
+def build_segment(segment_id: int, seg_type: int, nodes: np.ndarray, site_t: np.ndarray,
+                  points_world: np.ndarray, embedding: np.ndarray,
+                  params: SegmentParams | None = None) -> Segment:
+    """Build a :class:`Segment` record (curve, length, thickness, ends) from a node partition.
+
+    The record builder the spline growing uses, for other segmentations (the
+    evaluation baselines) that must be seen by ``register`` exactly as the
+    method's own.
+
+    Parameters
+    ----------
+    segment_id : int
+    seg_type : int
+        1 or 2 (see :class:`Segment`).
+    nodes : (m,) int
+        Indices of the segment's nodes into ``points_world`` / ``embedding``.
+    site_t : (n,) float
+        Site value of every node (only ``site_t[nodes]`` is read); the curve
+        runs from the smallest to the largest.
+    points_world : (n, k) float
+        Node positions, metres.
+    embedding : (n, d) float
+        The nodes' eigenmap coordinates (for ``ends_eig``).
+    params : SegmentParams, optional
+        Spline knots, smoothing and curve sampling.
+    """
+    nodes = np.asarray(nodes, np.int64)
+    if nodes.ndim != 1 or nodes.size == 0:
+        raise EigenbodyError(f"build_segment: nodes must be a non-empty 1-D index array, got shape {nodes.shape}")
+    return _make_segment(int(segment_id), int(seg_type), nodes, np.asarray(site_t, np.float64),
+                         np.asarray(points_world, np.float64), np.asarray(embedding, np.float64),
+                         params or SegmentParams())
+
+
 def _make_segment(sid, seg_type, nodes, site, pts, Y, p: SegmentParams) -> Segment:
     t = site[nodes].astype(np.float64)
     order = np.argsort(t, kind="stable")
