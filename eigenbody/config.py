@@ -28,6 +28,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields, is_dataclass, replace
 from pathlib import Path
 
+import numpy as np
+
 from capture import EigenbodyError
 
 __all__ = [
@@ -73,6 +75,13 @@ class PipelineParams:
         which otherwise capture an eigenvector each), and the largest
         component is kept; removed voxels take the label of the nearest
         labelled voxel. 0 disables (the paper's method as written).
+    bounds_m : tuple of float
+        World box to carve, metres: six values ``xmin, ymin, zmin, xmax, ymax,
+        zmax``. Empty (the default): the box around the silhouette cones'
+        intersection. A box cuts off what is outside it, e.g. a statue's
+        plinth or a floor that the masks keep. On the command line write it
+        with ``=`` (``--pipeline.bounds-m=-1,-1,0,1,1,2``), since the values
+        may start with a minus.
     """
 
     model: str = "human"
@@ -81,6 +90,22 @@ class PipelineParams:
     overlay_cameras: int = 2
     clean_silhouettes: bool = False
     min_voxel_neighbours: int = 6
+    bounds_m: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        b = tuple(self.bounds_m)
+        if b and (len(b) != 6 or not all(np.isfinite(b)) or not all(b[k] < b[k + 3] for k in range(3))):
+            raise EigenbodyError(
+                "--pipeline.bounds-m: expected six numbers xmin,ymin,zmin,xmax,ymax,zmax (metres) with "
+                f"each min below its max, got {b}"
+            )
+
+    def carve_bounds(self):
+        """``(lo (3,), hi (3,))`` world metres for ``carve.carve_frame``, or None (automatic)."""
+        if not self.bounds_m:
+            return None
+        b = np.asarray(self.bounds_m, np.float64)
+        return b[:3], b[3:]
 
 
 # section name -> (module, class name). Imported lazily so that the stages'

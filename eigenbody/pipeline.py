@@ -221,7 +221,7 @@ def run_frame(rig: Rig, frame: Frame, config: Config | None = None, model=None) 
         timings["silhouettes"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    cres = carve.carve_frame(rig, sil, config["carve"])
+    cres = carve.carve_frame(rig, sil, config["carve"], config["pipeline"].carve_bounds())
     timings["carve"] = time.perf_counter() - t0
     grid = cres.grid
     pts = grid.occupied_centers() if grid is not None else np.zeros((0, 3))

@@ -91,3 +91,26 @@ def test_unknown_frame_is_an_error(capture_dir, tmp_path, capsys):
     assert main(["run", str(capture_dir), "--out", str(tmp_path / "o"), "--frames", "nope"]) == 2
     assert "nope" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_bounds_cut_the_carve(capture_dir, results, tmp_path):
+    # a box that stops at the knees: no voxel above it is carved, and the summary records it
+    _, full = results
+    occ_full = np.load(full / "frames" / "000000" / "labels.npz")
+    out = tmp_path / "cut"
+    assert main(["run", str(capture_dir), "--out", str(out), "--frames", "000000", "--no-progress",
+                 "--pipeline.bounds-m=-2,-2,-0.1,2,2,0.5", "--no-pipeline.pictures"]) in (0, 1)
+    cut = np.load(out / "frames" / "000000" / "labels.npz")
+    top = cut["origin_m"][2] + cut["voxel_size_m"] * (np.argwhere(cut["occupancy"])[:, 2].max() + 0.5)
+    assert top <= 0.5 + 1e-9
+    assert cut["occupancy"].sum() < 0.5 * occ_full["occupancy"].sum()
+    assert json.loads((out / "summary.json").read_text())["config"]["pipeline"]["bounds_m"] == [
+        -2.0, -2.0, -0.1, 2.0, 2.0, 0.5]
+
+
+@pytest.mark.parametrize("value", ["1,2,3", "0,0,1,1,1,0.5"])
+def test_bad_bounds_are_an_error(capture_dir, tmp_path, capsys, value):
+    assert main(["run", str(capture_dir), "--out", str(tmp_path / "o"), f"--pipeline.bounds-m={value}"]) == 2
+    err = capsys.readouterr().err
+    assert "--pipeline.bounds-m" in err and "six numbers" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
