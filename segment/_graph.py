@@ -10,7 +10,7 @@ from scipy.sparse.csgraph import connected_components as _cc
 
 from capture import EigenbodyError
 
-__all__ = ["build_graph", "connected_components", "neighbour_offsets"]
+__all__ = ["build_graph", "connected_components", "neighbour_offsets", "contact_edges", "drop_edges"]
 
 _ORDER = {2: {4: 1, 8: 2}, 3: {6: 1, 18: 2, 26: 3}}
 
@@ -146,3 +146,49 @@ def connected_components(W: sp.spmatrix) -> tuple[int, np.ndarray]:
     remap = np.empty(ncomp, np.int64)
     remap[rank] = np.arange(ncomp)
     return int(ncomp), remap[lab].astype(np.int64)
+
+
+def contact_edges(W: sp.csr_matrix, Z: np.ndarray, ratio: float) -> np.ndarray:
+    """Mask of the stored entries of ``W`` that join two touching surfaces rather than one body.
+
+    An edge (i, j) is a *contact* when its eigenspace length ``|Z_i - Z_j|``
+    exceeds ``ratio`` times the larger of the two nodes' local gradients ``g``
+    (``g_i``: the median eigenspace length of the edges at i). Inside a part and
+    across a junction neighbouring nodes change smoothly (measured at most 2.9
+    times the local gradient on synth bodies at 2 cm), while a hand touching a
+    hip joins nodes far apart in eigenspace through a few edges (5.5-7.4).
+
+    Parameters
+    ----------
+    W : (n, n) sparse csr
+        The grid graph (symmetric).
+    Z : (n, d) float
+        Eigenspace coordinates of the nodes.
+    ratio : float
+        Threshold on the edge length over the local gradient.
+
+    Returns
+    -------
+    (W.nnz,) bool
+        True at the contact entries of ``W.data`` (in W's storage order; symmetric).
+    """
+    n = W.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(W.indptr))
+    cols = W.indices
+    dz = np.linalg.norm(Z[rows] - Z[cols], axis=1)
+    order = np.lexsort((dz, rows))
+    counts = np.diff(W.indptr)
+    mid = W.indptr[:-1] + counts // 2
+    g = np.zeros(n)
+    has = counts > 0
+    g[has] = dz[order][mid[has]]
+    scale = np.maximum(g[rows], g[cols])
+    return dz > ratio * np.maximum(scale, 1e-300)
+
+
+def drop_edges(W: sp.csr_matrix, mask: np.ndarray) -> sp.csr_matrix:
+    """A copy of ``W`` without the stored entries where ``mask`` is True."""
+    A = W.copy()
+    A.data = np.where(mask, 0.0, A.data)
+    A.eliminate_zeros()
+    return A

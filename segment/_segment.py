@@ -11,7 +11,7 @@ import scipy.sparse as sp
 from capture import EigenbodyError
 
 from ._eigen import blas_threads, laplacian_eigenmap
-from ._graph import build_graph, connected_components
+from ._graph import build_graph, connected_components, contact_edges, drop_edges
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._spline import fit_curve, grow_chains
@@ -158,6 +158,23 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     sub = np.arange(n)  # nodes of this round's graph
     Z = Y * np.sqrt(n)
     Wr = W
+    if p.contact_edge_ratio > 0 and embedding is None:
+        # grid edges between touching surfaces (a hand on a hip): cut them and re-embed, until none is left
+        n_cut = 0
+        for _ in range(p.contact_max_passes):
+            cmask = contact_edges(Wr, Z, p.contact_edge_ratio)
+            if not cmask.any():
+                break
+            W_try = drop_edges(Wr, cmask)
+            if connected_components(W_try)[0] > 1:
+                break
+            try:
+                Y2, lam2, _ = laplacian_eigenmap(W_try, p.n_dims, p)
+            except EigenbodyError:
+                break
+            n_cut += int(cmask.sum() // 2)
+            Wr, Y, lam, Z = W_try, Y2, lam2, Y2 * np.sqrt(n)
+        info["contact_edges"] = n_cut
     for rnd in range(p.max_rounds):
         chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n)
         info.setdefault("attempts", []).append(attempts)
