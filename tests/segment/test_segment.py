@@ -7,7 +7,7 @@ from capture import EigenbodyError
 from carve import VoxelGrid
 from segment import SegmentParams, plot_eigenspace, plot_segments_3d, segment_grid, segment_nodes
 
-OPEN_POSES = ["t_pose", "a_pose", "star", "reach_up"]
+OPEN_POSES = ["t_pose", "a_pose", "star", "walk", "run", "reach_up"]  # synth.POSE_CLASS == "open"
 LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
 # The trunk keeps the top of each thigh: the leg chains stop at the crotch,
 # the junction in eigenspace, 4-10 cm below synth's hip joints, up to which the
@@ -51,9 +51,32 @@ def test_paper_2d_example(shapes):
     assert seg.end_graph.breakable == tuple(s.seg_type == 2 for s in seg.segments)
 
 
-@pytest.mark.parametrize("pose", OPEN_POSES)
-def test_open_pose_gives_six_pure_chains(shapes, pose):
-    idx, pts, lab = shapes.synth_body(pose)
+# Open poses x subjects (None: synth.default_subject(); 1-3: synth.random_subject) where the test
+# does not hold yet, with the figures measured at 2 cm (label:purity; 1 trunk, 2 head, 3/4 arms, 5/6 legs).
+_OPEN_FAILS = {
+    ("walk", None): "trunk 0.81 < 0.87: the hanging arms' upper halves touch the trunk along their length and stay "
+                    "in it (arm chains 207/238 of 438/453 voxels); the limbs are 1.00 (test_hand_touching_a_hip_...)",
+    ("run", None): "trunk 0.84 < 0.87: upper arms and the back thigh's top stay in the trunk; limbs 0.99-1.00",
+    ("walk", 1): "5 chains: one arm's mode is not among the first 6 eigenvectors (its chain stops at 56 nodes)",
+    ("run", 1): "a leg split in two chains (641 + 628), one arm missing; trunk 0.72",
+    ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder corner",
+    ("a_pose", 2): "arms 0.93 (shoulder overshoot, as t_pose)",
+    ("walk", 2): "trunk 0.82 < 0.87 (upper arms in the trunk); limbs 0.99-1.00",
+    ("run", 2): "trunk 0.86 < 0.87, one leg 0.97",
+    ("reach_up", 2): "arms 0.946 (shoulder overshoot)",
+    ("walk", 3): "a hand + hip chain (1:0.57, 143 voxels): the contact is wider than the edges cut by departure G",
+    ("run", 3): "trunk 0.75: a leg chain of 320 of 803 voxels, upper arms in the trunk",
+}
+OPEN_CASES = [
+    pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OPEN_FAILS[(pose, sub)])]
+                 if (pose, sub) in _OPEN_FAILS else [], id=f"{pose}-{'default' if sub is None else sub}")
+    for sub in (None, 1, 2, 3) for pose in OPEN_POSES
+]
+
+
+@pytest.mark.parametrize(("pose", "subject"), OPEN_CASES)
+def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
+    idx, pts, lab = shapes.synth_body(pose, 0.02, subject)
     seg = segment_nodes(idx, pts)
     assert seg.ok, seg.message
     table = shapes.purity_table(seg, lab)
@@ -66,11 +89,46 @@ def test_open_pose_gives_six_pure_chains(shapes, pose):
         if lab[s.nodes].mean() != 1 and np.bincount(lab[s.nodes]).argmax() in LIMBS:
             assert s.seg_type == 1
             assert any(s.segment_id in (c.a.segment_id, c.b.segment_id) for c in seg.end_graph.connections)
-    # 3-D skeleton curves are plausible: limbs 0.2-1.1 m long, thickness below 10 cm
+    # 3-D skeleton curves are plausible: 0.2-1.1 m long, limb thickness below 10 cm (the trunk of
+    # the heavier random_subject(1) measures 10.3 cm: below 15 cm)
     for s in seg.segments:
-        assert 0.15 < s.length_m < 1.2 and 0.0 < s.mean_thickness_m < 0.1
+        part = np.bincount(lab[s.nodes]).argmax()
+        assert 0.15 < s.length_m < 1.2 and 0.0 < s.mean_thickness_m < (0.1 if part in LIMBS else 0.15)
         assert s.curve_world.shape == (SegmentParams().curve_samples, 3)
         assert np.all(np.diff(s.site_t) >= 0)
+
+
+def test_hand_touching_a_hip_gives_an_arm_chain(shapes):
+    # walk: one hand touches the hip through a few voxels; departure G cuts those grid edges and re-embeds
+    idx, pts, lab = shapes.synth_body("walk")
+    seg = segment_nodes(idx, pts)
+    assert seg.info["contact_edges"] > 0
+    table = shapes.purity_table(seg, lab)
+    assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    assert all(t[3] >= 0.95 for t in table if t[2] in LIMBS), table
+    # without the cut the hand grows into the hip (a mixed chain) and that arm has no chain
+    off = shapes.purity_table(segment_nodes(idx, pts, SegmentParams(contact_edge_ratio=0)), lab)
+    assert sorted(t[2] for t in off) != [1, 2, 3, 4, 5, 6], off
+
+
+def test_contact_edges_between_touching_rods():
+    # two rods touching at one tip: the few edges of the contact are long in eigenspace, the rest are not
+    from segment import build_graph, laplacian_eigenmap
+    from segment._graph import contact_edges
+
+    occ = np.zeros((60, 12, 8), bool)
+    occ[2:58, 2:5, 2:5] = True  # rod A along x
+    occ[2:58, 7:10, 2:5] = True  # rod B beside it, 2 voxels away
+    occ[2:4, 5:7, 2:5] = True  # a thin bridge at one end (the body's joint)
+    occ[55:57, 5:7, 3:4] = True  # a single-voxel-thin contact near the other end
+    idx = np.argwhere(occ).astype(np.int64)
+    W = build_graph(idx, 26)
+    Y, _, _ = laplacian_eigenmap(W, 3, SegmentParams())
+    mask = contact_edges(W, Y * np.sqrt(idx.shape[0]), SegmentParams().contact_edge_ratio)
+    rows = np.repeat(np.arange(idx.shape[0]), np.diff(W.indptr))
+    at = idx[rows[mask], 0]
+    assert mask.any() and np.all(at >= 50), at  # only edges at the far contact
+    assert mask.sum() < 0.01 * mask.size
 
 
 @pytest.mark.xfail(strict=True, reason="known limitation (docs/segment.md, 'Contact poses'): with the arms fused "
