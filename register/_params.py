@@ -80,8 +80,14 @@ class RegisterParams:
     split_join_probability: float = 0.95
     """Connection probability between the two pieces of a cut chain."""
 
-    max_candidates: int = 2000
-    """Stop enumerating after this many complete candidates (the report says so)."""
+    max_candidates: int = 50
+    """Most candidates listed (the best ones). Once the list is full, the search
+    prunes every branch that cannot beat the last of them, so a larger list
+    costs search time, not accuracy of the best."""
+
+    max_search_nodes: int = 200_000
+    """Stop the search after visiting this many nodes of the search tree (the
+    message then says "search truncated" and the best is the best found)."""
 
     prune_log10_ratio: float = 8.0
     """Branch and bound: a partial assignment whose final factors (attachments,
@@ -121,11 +127,13 @@ class RegisterParams:
     """A left-out segment shorter than this (times stature) is filled like junction
     voxels; a longer one keeps label 0 (it is reported, not guessed)."""
 
-    prune_part_slack: float = 2.0
+    prune_part_slack: float = 0.5
     """The bound also counts each assigned part's prior term, evaluated at the
-    stature of the best candidate so far, loosened by this many natural-log
-    units (the final stature is refitted per candidate, so this bound is a
-    heuristic; a larger slack prunes less)."""
+    volume's stature (without the volume cue: that of the best candidate so
+    far), loosened by this many natural-log units (the final stature is
+    refitted per candidate, so this bound is a heuristic; a larger slack
+    prunes less). On the standard suite slack 0, 0.5, 1 and 2 give the same
+    best candidate in every frame; 0.5 visits 0.6 times the nodes of 2."""
 
     junction_region_ratio: float = 0.12
     """Junction label refinement (a departure from the paper): within this
@@ -170,10 +178,24 @@ class RegisterParams:
     Without it Eq. 1 cannot tell a body from the same body upside down
     (arms as legs, head as trunk). 0 switches it off (the paper's Eq. 1)."""
 
+    stature_volume_sigma: float = 0.08
+    """Stature from the body's volume (a departure from the paper): the priors
+    predict a volume ``S**3 * sum_i 2 pi t_i**2 l_i`` (each part a solid
+    cylinder; ``t``, ``l`` the thickness and length median ratios), and the
+    nodes' volume gives ``S``. Every candidate's stature is the weighted mean
+    of that (weight ``1 / this**2``, natural-log units) and the stature each
+    assigned chain's length implies (weight ``1 / sigma_length**2``). 0 turns
+    the volume cue off (stature from the chain lengths only)."""
+
+    stature_volume_fill: float = 1.02
+    """... ``S = (V / sum)**(1/3) / this``: measured volume over the priors'
+    volume, cube root (1.02 median on synth's human subjects through carve and
+    segment; the junction voxels belong to no chain)."""
+
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name in ("max_merge_pieces", "max_candidates", "max_splits"):
+            if f.name in ("max_merge_pieces", "max_candidates", "max_splits", "max_search_nodes"):
                 if not isinstance(v, int) or v < (0 if f.name == "max_splits" else 1):
                     raise EigenbodyError(f"RegisterParams.{f.name}: expected a positive integer, "
                                          f"found {v!r}")

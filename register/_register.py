@@ -29,6 +29,7 @@ naming is decided afterwards from geometry, see ``_sides``).
 
 from __future__ import annotations
 
+import heapq
 import math
 import time
 
@@ -113,6 +114,9 @@ class _Scorer:
                                math.log(p.thickness.median_ratio), p.thickness.sigma)
                       for p in model.parts}
         self.log_missing = math.log(max(params.missing_part_probability, 1e-300))
+        # the stature the body's volume implies (independent of the assignment), see
+        # volume_stature; its weight in every candidate's stature fit is 1 / sigma**2
+        self.log_s_volume, self.w_volume = volume_stature(seg, model, params)
         # world-up term per (part, chain, orientation): the chain's chord from
         # end 0 to end 1, as a cosine with world +z
         self.rise = {p.name: p.rise for p in model.parts if p.rise is not None}
@@ -134,26 +138,29 @@ class _Scorer:
         return -0.5 * self.params.upright_weight * z * z
 
     def stature_of(self, assigned: dict[str, tuple[int, int]]) -> float:
-        """Stature fitted to the assigned chain lengths (weighted mean of log ratios)."""
-        num = den = 0.0
+        """Stature fitted to the assigned chain lengths and the body's volume.
+
+        The weighted mean of the log stature each chain's length implies
+        (``log(length) - log(median_ratio)``, weight ``1 / sigma**2``) and the
+        log stature of the volume (weight ``1 / stature_volume_sigma**2``).
+        """
+        return math.exp(self._log_stature(assigned))
+
+    def _log_stature(self, assigned, volume: bool = True) -> float:
+        num = self.w_volume * self.log_s_volume if volume else 0.0
+        den = self.w_volume if volume else 0.0
         for name, (ck, _o) in assigned.items():
             lm, ls, _tm, _ts = self.prior[name]
             num += (self.log_len[ck] - lm) / (ls * ls)
             den += 1.0 / (ls * ls)
-        return math.exp(num / den)
+        return num / den if den > 0 else self.log_s_volume
 
     def score(self, assigned: dict[str, tuple[int, int]], attach: dict[str, float],
               detail: bool = False):
         """log P of a complete candidate (and its Candidate record when ``detail``)."""
         p = self.params
         prior = self.prior
-        num = den = 0.0
-        for name, (ck, _o) in assigned.items():
-            lm, ls, _tm, _ts = prior[name]
-            w = 1.0 / (ls * ls)
-            num += w * (self.log_len[ck] - lm)
-            den += w
-        log_s = num / den
+        log_s = self._log_stature(assigned)
         stature = math.exp(log_s)
         logp = 0.0
         junction_of: dict[int, object] = {}
@@ -210,7 +217,8 @@ class _Scorer:
         if not detail:
             return logp
         terms = {
-            "stature_m": stature, "parts": part_terms, "attach": dict(attach), "contacts": contacts,
+            "stature_m": stature, "chain_scale_m": math.exp(self._log_stature(assigned, False)),
+            "parts": part_terms, "attach": dict(attach), "contacts": contacts,
             "leftover": leftover, "missing": [n for n in self.prior if n not in assigned],
             "merges": {n: self.chains[ck].join_probability for n, (ck, _o) in assigned.items()
                        if self.chains[ck].joins},
@@ -223,12 +231,56 @@ class _Scorer:
         return Candidate(assignment=assignment, probability=logp, terms=terms)
 
 
+def volume_stature(seg: Segmentation, model: BodyModel, params: RegisterParams) -> tuple[float, float]:
+    """(log stature implied by the volume of the segmented nodes, its weight ``1 / sigma**2``).
+
+    The body model's priors predict a body's volume at stature ``S``: each part
+    a solid cylinder of length ``length.median_ratio * S`` and radius
+    ``sqrt(2) * thickness.median_ratio * S`` (a segment's thickness is the
+    median distance of its voxels to its curve, ``r / sqrt(2)`` for a solid
+    cylinder), so ``V = S**3 * sum_i 2 pi t_i**2 l_i``. The nodes' volume
+    (count times voxel volume) then gives ``S = (V / sum)**(1/3) /
+    stature_volume_fill``. Unlike the chain lengths this does not depend on
+    which chain plays which part, nor shrink when chains stop short of the
+    junctions, nor change with the pose. Weight 0 (``stature_volume_sigma =
+    0``, or no nodes) leaves the stature to the chain lengths.
+    """
+    sigma = params.stature_volume_sigma
+    ratio = sum(2.0 * math.pi * p.thickness.median_ratio ** 2 * p.length.median_ratio
+                for p in model.parts)
+    n = int(seg.n_nodes)
+    if sigma <= 0 or n == 0 or ratio <= 0:
+        return 0.0, 0.0
+    volume = n * _spacing(seg) ** 3
+    if not (volume > 0 and math.isfinite(volume)):
+        return 0.0, 0.0
+    log_s = math.log(volume / ratio) / 3.0 - math.log(max(params.stature_volume_fill, 1e-9))
+    return log_s, 1.0 / (sigma * sigma)
+
+
 def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
+    """Depth-first branch and bound over the parts in model order (see the module docstring).
+
+    Returns (candidates within ``prune_log10_ratio`` decades of the best, at most
+    ``max_candidates`` of them, as detailed Candidate records; search statistics).
+
+    The bound of a partial assignment is the sum of its exact factors so far
+    (attachments, merges, world-up terms, the contacts among the ends already
+    assigned, missing parts), its prior terms at the volume's stature
+    (loosened by ``prune_part_slack``), and for each part still to assign the
+    best factor it can still get (its best available option, or missing);
+    plus a bound on the left-out segments' cost. A branch is cut when that
+    is below the best found minus the margin, or below the last of a full
+    list.
+    """
     order = model.part_order()
+    n_parts = len(order)
     chains = scorer.chains
     mirror_second = {r: l for l, r in model.mirror_pairs()}
-    raw: list[tuple[float, dict, dict]] = []
-    state = {"truncated": False, "nodes": 0, "pruned": 0, "best": -math.inf}
+    mirror_first = {l: r for l, r in model.mirror_pairs()}
+    raw: list[tuple[float, int, dict, dict]] = []  # min-heap of the best candidates
+    state = {"truncated": False, "nodes": 0, "pruned": 0, "best": -math.inf, "complete": 0,
+             "displaced": 0}
     # for the attachment search: end -> [(other end, p)], and end -> chains having it as an end
     by_end: dict[int, list[tuple[int, float]]] = {}
     for x, y, pc, _lf, _f in scorer.conn:
@@ -239,10 +291,18 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
     for c in chains:
         for o in (0, 1):
             chains_at.setdefault(scorer.chain_ends[c.key][o], []).append((c.key, o))
+    # every connection, for the contact terms: end -> [(other end, log contact factor)]
+    conn_at: dict[int, list[tuple[int, float]]] = {}
+    for x, y, _pc, lf, _f in scorer.conn:
+        conn_at.setdefault(x, []).append((y, lf))
+        conn_at.setdefault(y, []).append((x, lf))
+    jof: dict[int, object] = {}  # end -> junction (None: a merge end) of the ends assigned so far
     log_missing = scorer.log_missing
     margin = params.prune_log10_ratio * math.log(10)
     slack = params.prune_part_slack
-    state["log_s"] = None  # log stature of the best candidate so far
+    # log stature for the bound's prior terms: the volume's (known before any candidate
+    # is complete) or, without it, that of the best candidate so far
+    state["log_s"] = scorer.log_s_volume if scorer.w_volume > 0 else None
 
     def part_term(name: str, ck: int) -> float:
         if state["log_s"] is None:
@@ -252,67 +312,193 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
         zt = (scorer.log_thick[ck] - state["log_s"] - tm) / ts
         return min(0.0, -0.5 * (zl * zl + zt * zt) + slack)
 
-    def rec(i: int, assigned: dict, attach: dict, used: set, at_junction: dict, bound: float):
-        state["nodes"] += 1
+    def contact_cost(ck: int, o: int, spec) -> tuple[float, dict]:
+        """log of the contact factors a chain adds: connections between its ends and the
+        ends already assigned (final once both ends are assigned; Eq. 1's pseudo joints)."""
+        ends = scorer.chain_ends[ck]
+        new = {ends[o]: spec.proximal_junction, ends[1 - o]: spec.distal_junction}
+        internal = set()
+        for x, y in scorer.chain_joins[ck]:
+            new.setdefault(x, None)
+            new.setdefault(y, None)
+            internal.add((min(x, y), max(x, y)))
+        cost = 0.0
+        for e, je in new.items():
+            for other, lf in conn_at.get(e, ()):
+                if other in new:
+                    if other < e or (e, other) in internal:
+                        continue  # each pair once; merge joins are not contacts
+                    jo = new[other]
+                elif other in jof:
+                    jo = jof[other]
+                else:
+                    continue
+                if je is not None and je == jo:
+                    continue  # two ends at the same junction: a joint, not a contact
+                cost += lf
+        return cost, new
+
+    # options of a part given the ends at its junction: [(value, chain, orientation, p_attach)],
+    # best first; value = the option's factors known before the leaf (no contacts)
+    opt_cache: dict[tuple, list] = {}
+
+    def options_of(name: str, at_junction: dict) -> list:
+        spec = scorer.parts[name]
+        if name == order[0]:
+            key = (name,)
+        else:
+            key = (name, tuple(at_junction.get(spec.proximal_junction, ())))
+        got = opt_cache.get(key)
+        if got is not None:
+            return got
+        if name == order[0]:
+            found = {(c.key, o): 1.0 for c in chains for o in (0, 1)}
+        else:
+            found = {}
+            for m in key[1]:
+                for other, pc in by_end.get(m, ()):
+                    for ck, o in chains_at.get(other, ()):
+                        if pc > found.get((ck, o), 0.0):
+                            found[(ck, o)] = pc
+        got = sorted(((math.log(max(pa, 1e-300)) + scorer.log_join[ck] + part_term(name, ck)
+                       + scorer.upright(name, ck, o), ck, o, pa) for (ck, o), pa in found.items()),
+                     key=lambda op: (-op[0], op[1], op[2]))
+        opt_cache[key] = got
+        return got
+
+    masks = [sum(1 << sg for sg in scorer.chain_segs[c.key]) for c in chains]
+
+    def future(i: int, used: int, at_junction: dict) -> float:
+        """Upper bound (log) of the factors parts order[i:] can still contribute."""
+        h = 0.0
+        rest = order[i:]
+        for name in rest:
+            spec = scorer.parts[name]
+            if spec.proximal_junction not in at_junction:
+                continue  # its junction comes with a later part: no bound but <= 1
+            if name in mirror_second and mirror_second[name] in rest:
+                continue  # bounded with its pair below
+            pair = mirror_first.get(name) in rest
+            # the best (and, for a pair, the second best on another chain) available option
+            top = []
+            for v, ck, _o, _pa in options_of(name, at_junction):
+                if v <= log_missing:
+                    break
+                if not used & masks[ck] and (not top or ck != top[0][1]):
+                    top.append((v, ck))
+                    if len(top) == (2 if pair else 1):
+                        break
+            vals = [v for v, _ck in top] + [log_missing] * 2
+            h += min(vals[0] + vals[1], 0.0) if pair else min(vals[0], 0.0)
+        return h
+
+    # leftover bound: a segment no chain uses costs L / (leftover_length_ratio * stature); the
+    # parts still to assign can take at most one chain each, so the unused segments cost at
+    # least their total minus the largest savings of that many available chains (the
+    # stature loosened by a tenth of prune_part_slack in log units, as for the prior terms)
+    if state["log_s"] is not None:
+        scale = params.leftover_length_ratio * math.exp(state["log_s"] + 0.1 * slack)
+        seg_cost = [L / scale for L in scorer.seg_len]
+        chain_save = [sum(seg_cost[sg] for sg in scorer.chain_segs[c.key]) for c in chains]
+        by_saving = [(chain_save[k], masks[k]) for k in
+                     sorted(range(len(chains)), key=lambda k: -chain_save[k])]
+    else:
+        seg_cost = None
+
+    def leftover_bound(i: int, used: int, used_cost: float) -> float:
+        """-(a lower bound of the left-out segments' cost); ``used_cost``: that of ``used``."""
+        if seg_cost is None:
+            return 0.0
+        total = state["all_cost"] - used_cost
+        need = n_parts - i
+        for save, mask in by_saving:
+            if need == 0 or total <= 0:
+                break
+            if not used & mask:
+                total -= save
+                need -= 1
+        return -max(total, 0.0)
+
+    def threshold() -> float:
+        """A branch whose bound is below this cannot enter the list: it is far behind the
+        best (prune_log10_ratio) or behind the max_candidates-th best found."""
+        t = state["best"] - margin
         if len(raw) >= params.max_candidates:
+            t = max(t, raw[0][0])
+        return t
+
+    state["all_cost"] = sum(seg_cost) if seg_cost is not None else 0.0
+
+    def rec(i: int, assigned: dict, attach: dict, used: int, used_cost: float, at_junction: dict,
+            bound: float):
+        state["nodes"] += 1
+        if state["nodes"] > params.max_search_nodes:
             state["truncated"] = True
             return
-        if bound < state["best"] - margin:
+        t = threshold()
+        if i > 0 and bound + future(i, used, at_junction) + leftover_bound(i, used, used_cost) < t:
             state["pruned"] += 1
             return
-        if i == len(order):
+        if i == n_parts:
             if assigned:
                 lp = scorer.score(assigned, attach)
-                raw.append((lp, dict(assigned), dict(attach)))
+                state["complete"] += 1
+                if lp < t:
+                    return  # far behind the best, or not among the best max_candidates
+                item = (lp, state["complete"], dict(assigned), dict(attach))
+                if len(raw) >= params.max_candidates:
+                    heapq.heapreplace(raw, item)
+                    state["displaced"] += 1
+                else:
+                    heapq.heappush(raw, item)
                 if lp > state["best"]:
                     state["best"] = lp
-                    state["log_s"] = math.log(scorer.stature_of(assigned))
+                    if scorer.w_volume <= 0:
+                        state["log_s"] = math.log(scorer.stature_of(assigned))
             return
         name = order[i]
         spec = scorer.parts[name]
-        if i == 0:
-            options = [(c.key, o, 1.0) for c in chains for o in (0, 1)]
-        else:
-            found: dict[tuple[int, int], float] = {}
-            for m in at_junction.get(spec.proximal_junction, ()):
-                for other, pc in by_end.get(m, ()):
-                    for ck, o in chains_at.get(other, ()):
-                        if used.isdisjoint(scorer.chain_segs[ck]) and pc > found.get((ck, o), 0.0):
-                            found[(ck, o)] = pc
-            options = [(ck, o, pc) for (ck, o), pc in found.items()]
+        options = options_of(name, at_junction)
         if name in mirror_second:
             partner = mirror_second[name]
             if partner not in assigned:
                 options = []  # canonical: the first of a pair is assigned before the second
             else:
-                options = [op for op in options if op[0] > assigned[partner][0]]
-        # most probable first, so that the bound bites early
-        options.sort(key=lambda op: (-op[2] * chains[op[0]].join_probability, op[0], op[1]))
-        for ck, o, pa in options:
+                options = [op for op in options if op[1] > assigned[partner][0]]
+        # options come most probable first, so that the best is found early and the bound bites
+        for value, ck, o, pa in options:
+            if used & masks[ck]:
+                continue
+            contact, new_ends = contact_cost(ck, o, spec)
             assigned[name] = (ck, o)
             if i > 0:
                 attach[name] = pa
-            ends = scorer.chain_ends[ck]
             added = []
-            for j, e in ((spec.proximal_junction, ends[o]), (spec.distal_junction, ends[1 - o])):
+            for j, e in ((spec.proximal_junction, scorer.chain_ends[ck][o]),
+                         (spec.distal_junction, scorer.chain_ends[ck][1 - o])):
                 if j is not None:
                     at_junction.setdefault(j, []).append(e)
                     added.append(j)
-            step = (math.log(max(pa, 1e-300)) + scorer.log_join[ck] + part_term(name, ck)
-                    + scorer.upright(name, ck, o))
-            rec(i + 1, assigned, attach, used | scorer.chain_segs[ck], at_junction, bound + step)
+            jof.update(new_ends)
+            rec(i + 1, assigned, attach, used | masks[ck],
+                used_cost + (chain_save[ck] if seg_cost is not None else 0.0), at_junction,
+                bound + value + contact)
+            for e in new_ends:
+                del jof[e]
             for j in added:
                 at_junction[j].pop()
+                if not at_junction[j]:
+                    del at_junction[j]
             del assigned[name]
             attach.pop(name, None)
         if i > 0:  # the part is missing
-            rec(i + 1, assigned, attach, used, at_junction, bound + log_missing)
+            rec(i + 1, assigned, attach, used, used_cost, at_junction, bound + log_missing)
 
-    rec(0, {}, {}, set(), {}, 0.0)
+    rec(0, {}, {}, 0, 0.0, {}, 0.0)
     best = max((r[0] for r in raw), default=-math.inf)
     kept = [r for r in raw if r[0] >= best - margin]
-    state["dropped"] = len(raw) - len(kept)
-    out = [scorer.score(a, t, detail=True) for _lp, a, t in kept]
+    state["dropped"] = len(raw) - len(kept) + state["displaced"]
+    out = [scorer.score(a, t, detail=True) for _lp, _n, a, t in kept]
     return out, state
 
 
@@ -425,7 +611,13 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
         labels[labels_idx == idx + 1] = ids[rename.get(name, name)]
     cands = [best] + [_rename_geometric(c, model, seg, chains, stature, params) if i < _RENAME_TOP else c
                       for i, c in enumerate(cands[1:])]
-    joints = estimate_joints(model, skel, stature, params)
+    # the joint rules are limb-length rules (a shoulder 0.33 "stature" back from the wrist), set
+    # on synth's default proportions against the stature the chain lengths imply; they keep
+    # that scale (the chain-only fit), which follows a subject's limbs where its proportions
+    # differ (a child's limbs are shorter for its height), while stature_m is the better
+    # estimate of the height (volume and chains)
+    joint_scale = float(best.terms.get("chain_scale_m", stature))
+    joints = estimate_joints(model, skel, joint_scale, params)
     labels, refine_info = refine_junction_labels(pts, labels, model, skel, joints, stature, params,
                                                  seg.node_index, _spacing(seg))
     missing = tuple(best.terms["missing"])
@@ -463,6 +655,8 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     info.update(
         seconds=time.perf_counter() - t0, seconds_enumerate=t_enum - t0, fill=fill_info,
         axes={k: sides[k].tolist() for k in ("up", "forward", "left") if sides[k] is not None},
+        joint_scale_m=joint_scale, stature_volume_m=(math.exp(scorer.log_s_volume)
+                                                     if scorer.w_volume > 0 else float("nan")),
         renamed_sides=dict(rename), loop_backs=loops, junction_refine=refine_info,
     )
     return Registration(
