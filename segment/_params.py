@@ -130,6 +130,11 @@ class SegmentParams:
     thin_part_max_spread: float = 0.5
     """... and when its voxels' mean distance from its own 3-D skeleton curve is at most this fraction of
     thin_part_radius_m (one limb; a hand resting on a thigh makes a branched arm+thigh piece)."""
+    merge_broken_chains: bool = True
+    """Join two grown chains that meet end to end with no other segment at that joint (a limb whose growing
+    stopped at a sharp bend, such as a running leg's knee; departure I)."""
+    merge_end_fraction: float = 0.15
+    """... a chain's end zone is this fraction of its nodes at each end (by site value)."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3

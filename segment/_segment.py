@@ -235,6 +235,10 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     _assign_leftovers(W, segid, site, p.leftover_max_hops)
     info["leftover_before"] = n_left0
     info["leftover_after"] = int(np.sum(segid < 0))
+    if p.merge_broken_chains:
+        merged = _merge_broken_chains(W, segid, site, types, n_grown, p.merge_end_fraction)
+        n_grown -= len(merged)
+        info["merged_chains"] = merged
     segments = tuple(
         _make_segment(i, types[i], np.flatnonzero(segid == i), site, pts, Y, p) for i in range(len(types))
     )
@@ -406,6 +410,78 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
         touching = touching[touching >= 0]
         out.append((nodes, t - t.min(), 2 if touching.size >= 2 else 1))
     return out
+
+
+def _end_contacts(W, segid, site, sid, frac):
+    """For both ends of segment ``sid``: {other segment id: grid edges} from its end zone (``frac`` of its t range)."""
+    nodes = np.flatnonzero(segid == sid)
+    t = site[nodes]
+    out = []
+    rows = np.repeat(np.arange(W.shape[0]), np.diff(W.indptr))
+    for zone in (nodes[t <= np.quantile(t, frac)], nodes[t >= np.quantile(t, 1 - frac)]):
+        inz = np.zeros(segid.size, bool)
+        inz[zone] = True
+        m = inz[rows]
+        other = segid[W.indices[m]]
+        other = other[(other != sid) & (other >= 0)]
+        ids, cnt = np.unique(other, return_counts=True)
+        out.append(dict(zip(ids.tolist(), cnt.tolist(), strict=True)))
+    return out
+
+
+def _merge_broken_chains(W, segid, site, types, n_grown, frac) -> list:
+    """Join two grown chains that meet end to end with no other segment there (a limb broken at a bend).
+
+    Chains A and B are merged when an end zone of A touches B only (no other
+    segment, the remainder included, shares more than a tenth of its edges)
+    and the end zone of B it touches touches A only: a knee bent so sharply that
+    growing stopped there and the thigh was grown as a second chain. At a real
+    junction (limb and trunk) the remainder touches the ends, so it is never
+    merged. The merged chain runs from A's other end to B's other end, Type 1
+    when one of those is a free end. Modifies ``segid``, ``site`` and ``types``
+    in place; returns the (kept id, merged id) pairs.
+    """
+    merged = []
+    while True:
+        ends = [_end_contacts(W, segid, site, i, frac) for i in range(len(types))]
+        found = None
+        for a in range(n_grown):
+            for ea in (0, 1):
+                ca = ends[a][ea]
+                if not ca:
+                    continue
+                b = max(ca, key=ca.get)
+                if b >= n_grown or b == a or ca[b] < 10 or sum(ca.values()) - ca[b] > 0.1 * ca[b]:
+                    continue
+                for eb in (0, 1):
+                    cb = ends[b][eb]
+                    if cb.get(a, 0) >= 10 and sum(cb.values()) - cb[a] <= 0.1 * cb[a]:
+                        found = (a, ea, b, eb)
+                        break
+                if found:
+                    break
+            if found:
+                break
+        if found is None:
+            return merged
+        a, ea, b, eb = found
+        na, nb = np.flatnonzero(segid == a), np.flatnonzero(segid == b)
+        ta, tb = site[na], site[nb]
+        ta = ta.max() - ta if ea == 0 else ta - ta.min()  # A's touching end at its largest t
+        tb = tb - tb.min() if eb == 0 else tb.max() - tb  # B's touching end at its smallest t
+        # free ends: a Type 1 chain's end 0 (site values grow from the free end)
+        free_a = types[a] == 1 and ea == 1
+        free_b = types[b] == 1 and eb == 1
+        t_all = np.r_[ta, ta.max() + tb]
+        if free_b and not free_a:
+            t_all = t_all.max() - t_all  # the free end first
+        site[na], site[nb] = t_all[: na.size], t_all[na.size:]
+        segid[nb] = a
+        types[a] = 1 if (free_a or free_b) else 2
+        segid[segid > b] -= 1
+        del types[b]
+        n_grown -= 1
+        merged.append((a, b))
 
 
 def _assign_leftovers(W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, max_hops: int) -> None:

@@ -58,7 +58,8 @@ _OPEN_FAILS = {
                     "in it (arm chains 207/238 of 438/453 voxels); the limbs are 1.00 (test_hand_touching_a_hip_...)",
     ("run", None): "trunk 0.84 < 0.87: upper arms and the back thigh's top stay in the trunk; limbs 0.99-1.00",
     ("walk", 1): "5 chains: one arm's mode is not among the first 6 eigenvectors (its chain stops at 56 nodes)",
-    ("run", 1): "a leg split in two chains (641 + 628), one arm missing; trunk 0.72",
+    ("run", 1): "5 chains: one arm is missing (its hand touches the hip and its upper arm the trunk: a loop whose mode "
+                "is not among the first 6); trunk 0.72",
     ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder corner",
     ("a_pose", 2): "arms 0.93 (shoulder overshoot, as t_pose)",
     ("walk", 2): "trunk 0.82 < 0.87 (upper arms in the trunk); limbs 0.99-1.00",
@@ -109,6 +110,21 @@ def test_hand_touching_a_hip_gives_an_arm_chain(shapes):
     # without the cut the hand grows into the hip (a mixed chain) and that arm has no chain
     off = shapes.purity_table(segment_nodes(idx, pts, SegmentParams(contact_edge_ratio=0)), lab)
     assert sorted(t[2] for t in off) != [1, 2, 3, 4, 5, 6], off
+
+
+def test_leg_bent_at_the_knee_is_one_chain(shapes):
+    # run, random_subject(1): growing stops at the sharply bent knee and the thigh is grown as a second
+    # chain from its middle; departure I joins the two (they meet end to end, no other segment there)
+    idx, pts, lab = shapes.synth_body("run", 0.02, 1)
+    seg = segment_nodes(idx, pts)
+    assert seg.info["merged_chains"], seg.info["merged_chains"]
+    table = shapes.purity_table(seg, lab)
+    # leg 5: 641 + 628 -> one chain of 1269 of its 1415 voxels (the other leg's chain stops at its knee and
+    # its thigh stays in the trunk: 579 of 1405 voxels)
+    mine = [t for t in table if t[2] == 5]
+    assert len(mine) == 1 and mine[0][3] >= 0.95 and mine[0][1] >= 0.85 * np.sum(lab == 5), table
+    off = shapes.purity_table(segment_nodes(idx, pts, SegmentParams(merge_broken_chains=False)), lab)
+    assert sorted(t[2] for t in off).count(5) == 2, off
 
 
 def test_contact_edges_between_touching_rods():
