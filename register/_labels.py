@@ -97,15 +97,18 @@ def fill_labels(seg: Segmentation, model: BodyModel, cand: Candidate, part_nodes
     if split_from is not None:
         for terms in cand.terms.get("parts", {}).values():
             used_origins.update(split_from[int(x)] for x in terms.get("segments", ()))
+    status = {}
     for sid in leftover:
         s = seg.segments[sid]
         cut_piece = split_from is not None and split_from[int(sid)] in used_origins
         if s.length_m > params.absorb_max_length_ratio * stature_m and not cut_piece:
             fillable[np.asarray(s.nodes, np.int64)] = False
+            status[int(sid)] = "unlabelled"
         else:
             absorbed += 1
+            status[int(sid)] = "absorbed"
     info = {"filled_nodes": 0, "unlabelled_nodes": int(np.count_nonzero(lab == 0)),
-            "absorbed_segments": absorbed}
+            "absorbed_segments": absorbed, "leftover": status}
     if not fillable.any() or not (lab > 0).any():
         return lab, info
     spacing = _spacing(seg)
@@ -118,6 +121,13 @@ def fill_labels(seg: Segmentation, model: BodyModel, cand: Candidate, part_nodes
     lab[ok] = lab[src[ok]]
     info["filled_nodes"] = int(np.count_nonzero(ok))
     info["unlabelled_nodes"] = int(np.count_nonzero(lab == 0))
+    names = model.part_names
+    for sid, how in status.items():
+        if how == "absorbed":  # into the part most of its nodes took (or none, beyond the reach)
+            got = lab[np.asarray(seg.segments[sid].nodes, np.int64)]
+            got = got[got > 0]
+            status[sid] = f"absorbed into {names[int(np.bincount(got).argmax()) - 1]}" if len(got) \
+                else "unlabelled (beyond the fill distance)"
     return lab, info
 
 

@@ -467,6 +467,8 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
                 options = [op for op in options if op[1] > assigned[partner][0]]
         # options come most probable first, so that the best is found early and the bound bites
         for value, ck, o, pa in options:
+            if state["truncated"]:
+                return
             if used & masks[ck]:
                 continue
             contact, new_ends = contact_cost(ck, o, spec)
@@ -491,7 +493,7 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
                     del at_junction[j]
             del assigned[name]
             attach.pop(name, None)
-        if i > 0:  # the part is missing
+        if i > 0 and not state["truncated"]:  # the part is missing
             rec(i + 1, assigned, attach, used, used_cost, at_junction, bound + log_missing)
 
     rec(0, {}, {}, 0, 0.0, {}, 0.0)
@@ -637,8 +639,14 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
         msg.append("merged split chains: " + "; ".join(
             f"{k} = segments {v['segments']}" for k, v in merged.items()))
     if leftover:
-        msg.append(f"segments left out: {leftover} ({fill_info['absorbed_segments']} absorbed into "
-                   "neighbouring parts)")
+        how = {}
+        for sid, h in fill_info.get("leftover", {}).items():  # fill names parts before renaming
+            name = h[len("absorbed into "):] if h.startswith("absorbed into ") else None
+            how[sid] = f"absorbed into {rename.get(name, name)}" if name else h
+        fill_info["leftover"] = how
+        msg.append("segments left out (no part): " + ", ".join(
+            f"{sid} ({seg.segments[sid].length_m:.2f} m, {how.get(sid, 'unlabelled')})"
+            for sid in leftover))
     contact_ends = {tuple(c[k]) for c in best.terms["contacts"] for k in ("a", "b")}
     loops = []
     for name, t in best.terms["parts"].items():
