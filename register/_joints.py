@@ -157,6 +157,46 @@ def joint_position(spec: JointSpec, curve: np.ndarray, stature_m: float,
     return p, "bend"
 
 
+def axis_line(curve: np.ndarray, window: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Line fitted to ``curve`` between arc fractions ``window``.
+
+    Returns (a point on it (3,), unit direction (3,) pointing from the curve's
+    start towards its end), world metres.
+    """
+    pts = points_at_fractions(curve, np.linspace(window[0], window[1], 12))
+    centre = pts.mean(axis=0)
+    d = np.linalg.svd(pts - centre, full_matrices=False)[2][0]
+    if d @ (pts[-1] - pts[0]) < 0:
+        d = -d
+    return centre, d
+
+
+def level_point(spec: JointSpec, curve: np.ndarray, root_end: np.ndarray, into_root: np.ndarray,
+                stature_m: float) -> np.ndarray | None:
+    """The joint of a ``level_ratio`` rule, or ``None`` where the axis is too flat for it.
+
+    ``root_end`` (3,): the root's end at the part's proximal junction;
+    ``into_root`` (3,): unit vector from it along the root's chord.
+    """
+    centre, d = axis_line(curve, spec.axis_window)
+    cos = float(d @ into_root)
+    if spec.level_ratio is not None and abs(cos) >= spec.level_min_cos:
+        level = float((root_end - centre) @ into_root) + spec.level_ratio * stature_m
+        return centre + (level / cos) * d
+    if spec.lateral_ratio is None or abs(cos) >= spec.level_min_cos:
+        return None
+    # the point of the axis line at distance lateral_ratio * stature from the root's chord
+    # line, on the part's side: |c + t e| = D in the plane across the chord
+    c = centre - root_end
+    c = c - (c @ into_root) * into_root
+    e = d - cos * into_root
+    a, b = float(e @ e), float(c @ e)
+    disc = b * b - a * (float(c @ c) - (spec.lateral_ratio * stature_m) ** 2)
+    if a <= 0 or disc < 0:
+        return None
+    return centre + ((-b + np.sqrt(disc)) / a) * d
+
+
 def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: float,
                     params: RegisterParams) -> dict[str, np.ndarray]:
     """Joints (name -> (3,) float64 world metres) for every joint whose part was found.
@@ -178,10 +218,20 @@ def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: fl
         if curve is None or len(curve) < 2:
             continue
         p = joint_position(spec, curve, stature_m, params, out)[0]
-        if spec.toward_junction and root is not None and spec.part != model.root.name:
+        if root is not None and spec.part != model.root.name:
             j = model.part(spec.part).proximal_junction
-            target = root[0] if j == model.root.proximal_junction else root[-1]
-            p = p + spec.toward_junction * (target - p)
+            at_start = j == model.root.proximal_junction
+            target = root[0] if at_start else root[-1]
+            q = None
+            if (spec.level_ratio is not None or spec.lateral_ratio is not None) and len(root) >= 2:
+                chord = (root[-1] - root[0]) if at_start else (root[0] - root[-1])
+                n = np.linalg.norm(chord)
+                if n > 0:
+                    q = level_point(spec, curve, target, chord / n, stature_m)
+            if spec.toward_junction:
+                p = p + spec.toward_junction * (target - p)
+            if q is not None:
+                p = spec.level_weight * q + (1.0 - spec.level_weight) * p
         out[spec.name] = p
         if spec.kind in ("along", "proximal") and spec.part != model.root.name:
             out[f"__proximal__{spec.part}"] = p

@@ -134,9 +134,28 @@ class JointSpec:
       limb is straight (the bend is smaller than the registration parameter
       ``straight_limb_ratio * stature``) the point at ``fraction`` is used.
 
-    Finally the joint moves ``toward_junction`` of the way to the root's end
-    at the part's proximal junction (hips towards the pelvis: the leg chain
-    starts at the outside of the thigh's top, the hip joint sits further in).
+    ``level_ratio`` (``along`` / ``proximal`` joints of a non-root part): the
+    joint is instead the point of the part's *axis line* (the line fitted to
+    the curve between arc fractions ``axis_window``: the thigh) at the *level*
+    ``level_ratio * stature`` past the root's end at the part's proximal
+    junction, the level measured along the root's chord towards its other end
+    (the hip: where the thigh's axis reaches 0.025 stature above the trunk
+    chain's pelvis end). Both anchors stay put where segmentation stops the
+    limb chain (at the crotch, past the hip or deep in the thigh), which the
+    arc length from the chain's end does not. When the axis line runs within
+    ``arccos(level_min_cos)`` of perpendicular to the chord (a thigh raised
+    forward, an arm held out sideways), the level does not pin a point on it:
+    then, if ``lateral_ratio`` is set, the joint is the point of the axis line
+    ``lateral_ratio * stature`` from the root's chord line on the part's side
+    (the shoulder of an arm held out level), else the ``kind`` rule (with
+    ``toward_junction``) is used. The level (or lateral) point is blended with
+    the ``kind`` rule's point: ``level_weight`` of the way from the latter to
+    the former (1 = the level point alone).
+
+    Otherwise the joint finally moves ``toward_junction`` of the way to the
+    root's end at the part's proximal junction (hips towards the pelvis: the
+    leg chain starts at the outside of the thigh's top, the hip joint sits
+    further in).
     """
 
     name: str
@@ -149,6 +168,11 @@ class JointSpec:
     chord_joint: str | None = None
     toward_junction: float = 0.0
     of: tuple[str, ...] = ()
+    level_ratio: float | None = None
+    axis_window: tuple[float, float] = (0.03, 0.3)
+    level_min_cos: float = 0.4
+    level_weight: float = 1.0
+    lateral_ratio: float | None = None
 
 
 @dataclass(frozen=True)
@@ -304,6 +328,17 @@ def _validate(m: BodyModel) -> None:
                 hi < j.chord_end <= 1.0):
             raise _err(m.name, f"joint {j.name!r}: fraction, window and chord_end must lie in [0, 1] "
                        "with window[1] < chord_end")
+        if j.level_ratio is not None or j.lateral_ratio is not None:
+            alo, ahi = j.axis_window
+            if j.kind not in ("along", "proximal") or j.part == m.parts[0].name:
+                raise _err(m.name, f"joint {j.name!r}: level_ratio / lateral_ratio need an 'along' "
+                           "or 'proximal' "
+                           f"joint of a non-root part, found kind {j.kind!r} on part {j.part!r}")
+            if not (0.0 <= alo < ahi <= 1.0) or not (0.0 <= j.level_min_cos < 1.0) or not (
+                    0.0 < j.level_weight <= 1.0):
+                raise _err(m.name, f"joint {j.name!r}: axis_window must lie in [0, 1] with "
+                           f"axis_window[0] < axis_window[1], level_min_cos in [0, 1) and level_weight in "
+                           f"(0, 1], found {j.axis_window}, {j.level_min_cos} and {j.level_weight}")
     jnames = {j.name: j for j in m.joints}
     for j in m.joints:
         if j.chord_joint is not None:
@@ -377,6 +412,11 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 chord_joint=None if j.get("chord_joint") is None else str(j["chord_joint"]),
                 toward_junction=float(j.get("toward_junction", 0.0)),
                 of=tuple(str(x) for x in j.get("of", ())),
+                level_ratio=None if j.get("level_ratio") is None else float(j["level_ratio"]),
+                axis_window=tuple(float(x) for x in j.get("axis_window", (0.03, 0.3))),
+                level_min_cos=float(j.get("level_min_cos", 0.4)),
+                level_weight=float(j.get("level_weight", 1.0)),
+                lateral_ratio=None if j.get("lateral_ratio") is None else float(j["lateral_ratio"]),
             )
             for j in d.get("joints", ())
         )
