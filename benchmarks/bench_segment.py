@@ -20,6 +20,7 @@ its time split and the purity of each chain against synth's labels.
 
     python benchmarks/bench_segment.py            # 20k, 60k, 200k and the 2 cm bodies
     python benchmarks/bench_segment.py --quick    # 20k and 60k only, fewer poses
+    python benchmarks/bench_segment.py --open-cases [--set contact_edge_ratio=0 merge_broken_chains=False]
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
 """
 
@@ -242,6 +243,34 @@ def contact_study(folder: str | None) -> None:
                              title=f"arms_at_sides, {name}: thin voxels (radius 7 cm) in colour, others grey")
 
 
+def open_cases(overrides: dict) -> None:
+    """Every open pose x (default subject, random_subject 1-3) at 2 cm: chains, purity per part, time."""
+    import synth
+
+    p = SegmentParams(**overrides)
+    poses = [k for k, v in synth.POSE_CLASS.items() if v == "open"]
+    names = {1: "trunk", 2: "head", 3: "arm L", 4: "arm R", 5: "leg L", 6: "leg R"}
+    per = {k: [] for k in names}
+    n_six, times = 0, []
+    print(f"open poses x subjects at 2 cm, overrides {overrides or 'none'}; label:purity(size) per chain")
+    for sub in (None, 1, 2, 3):
+        subj = synth.default_subject() if sub is None else synth.random_subject(sub)
+        for pose in poses:
+            origin, occ, lab = synth.voxelize_body(synth.pose_body(subj, pose), 0.02)
+            idx = np.argwhere(occ).astype(np.int64)
+            seg, t = timed(segment_nodes, idx, origin + 0.02 * idx, p)
+            times.append(t)
+            pur = _purities(seg, lab[occ])
+            six = sorted(q[0] for q in pur) == [1, 2, 3, 4, 5, 6]
+            n_six += six
+            for q in pur:
+                per[q[0]].append(q[1])
+            print(f"{pose:>9} {'default' if sub is None else sub:>7} {'six' if six else len(pur):>4} {t:5.2f}s  "
+                  + " ".join(f"{q[0]}:{q[1]:.2f}({q[2]})" for q in pur), flush=True)
+    print(f"one chain per part: {n_six}/{len(times)}; whole segmentation {max(times):.2f} s at most")
+    print("  ".join(f"{names[k]} min {min(v):.3f} mean {np.mean(v):.3f}" for k, v in per.items() if v))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="20k and 60k voxels, three poses")
@@ -252,7 +281,16 @@ def main(argv=None) -> int:
     ap.add_argument("--figures", metavar="DIR", help="write the docs/segment.md pictures and the before/after table")
     ap.add_argument("--contact", metavar="DIR", nargs="?", const="",
                     help="every synth pose with the thin-part split off and on (and its pictures into DIR)")
+    ap.add_argument("--open-cases", action="store_true",
+                    help="every open pose x default and random subjects 1-3: chains and purity per part")
+    ap.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE",
+                    help="SegmentParams overrides for --open-cases (e.g. contact_edge_ratio=0)")
     args = ap.parse_args(argv)
+    if args.open_cases:
+        import ast
+
+        open_cases({k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in args.set)})
+        return 0
     if args.contact is not None:
         contact_study(args.contact or None)
         return 0

@@ -98,9 +98,8 @@ class SegmentParams:
     grow_on_graph: bool = True
     """Only nodes adjacent in the grid graph to the growing chain are candidates (departure; see docs)."""
     contact_edge_ratio: float = 4.0
-    """Chains do not grow across a grid edge whose eigenspace length exceeds this multiple of the larger
-    local gradient of its two nodes (median edge length there): two surfaces touching, a hand on a hip
-    (departure G; 0: off)."""
+    """Cut a grid edge whose eigenspace length exceeds this multiple of the larger local gradient of its two
+    nodes (median edge length there), and re-embed: two surfaces touching, a hand on a hip (departure G; 0: off)."""
     contact_max_passes: int = 3
     """... at most this many cut-and-re-embed passes."""
     spline_knots: int = 24

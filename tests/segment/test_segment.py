@@ -10,9 +10,10 @@ from segment import SegmentParams, plot_eigenspace, plot_segments_3d, segment_gr
 OPEN_POSES = ["t_pose", "a_pose", "star", "walk", "run", "reach_up"]  # synth.POSE_CLASS == "open"
 LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
 # The trunk keeps the top of each thigh: the leg chains stop at the crotch,
-# the junction in eigenspace, 4-10 cm below synth's hip joints, up to which the
-# truth labels the leg. Measured trunk purity 0.89-0.92 on these poses
-# (docs/segment.md); the 0.95 is not reached for the trunk.
+# the junction in eigenspace, below synth's hip joints, up to which the truth
+# labels the leg. Measured trunk purity 0.89-0.98 on the open-pose cases that
+# hold (docs/segment.md, "H. Junction re-decision: tried, not kept"); the
+# issue's 0.95 is not reached for the trunk.
 TRUNK_PURITY_FLOOR = 0.87
 
 
