@@ -24,6 +24,10 @@ class SegmentParams:
     weights: str = "unit"
     """Edge weights: ``"unit"`` (W_ij = 1, the paper) or ``"distance"`` (1 / centre distance in node spacings)."""
 
+    strand_max_degree: int = 2
+    """Nodes peeled off repeatedly while they have at most this many grid neighbours left (one-node-thin strands
+    of a carve) are left out of the eigenmap and of growing; afterwards they are leftovers (departure J; 0: off)."""
+
     # --- Laplacian eigenmap --------------------------------------------------------
     n_dims: int = 6
     """d: number of eigenvectors kept (the paper sets it near the number of chains: 6)."""
@@ -180,6 +184,8 @@ class SegmentParams:
                 f"SegmentParams.thin_part_radius_m, thin_part_buffer_m: expected >= 0, got "
                 f"{self.thin_part_radius_m}, {self.thin_part_buffer_m}"
             )
+        if self.strand_max_degree < 0:
+            raise EigenbodyError(f"SegmentParams.strand_max_degree: expected >= 0, got {self.strand_max_degree}")
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")
 

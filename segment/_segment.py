@@ -132,6 +132,15 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         return fail(f"largest connected component has {n} nodes, too few for 1-D chains (need >= {2 * p.n0})"
                     + comp_msg, idx=idx, pts=pts, n=n, dropped=dropped)
     t1 = time.perf_counter()
+    # one-node-thin strands (a carve's hair of voxels) are left out of the eigenmap and of growing (departure J)
+    core = np.arange(n)
+    if p.strand_max_degree > 0:
+        keep = _strand_free(W, p.strand_max_degree)
+        if not keep.all() and keep.sum() >= max(2 * p.n0, p.n_dims + 2):
+            _, lab_k = connected_components(W[keep][:, keep].tocsr())
+            core = np.flatnonzero(keep)[lab_k == 0]
+    info["strand_nodes"] = int(n - core.size)
+    Wc = W if core.size == n else W[core][:, core].tocsr()
     if embedding is not None:
         Y = np.asarray(embedding, dtype=np.float64)
         if Y.ndim != 2 or Y.shape[0] != n or dropped:
@@ -141,9 +150,10 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
             )
         lam = np.full(Y.shape[1], np.nan)
         einfo = {"solver": "given"}
+        Yc = Y[core]
     else:
         try:
-            Y, lam, einfo = laplacian_eigenmap(W, p.n_dims, p)
+            Yc, lam, einfo = laplacian_eigenmap(Wc, p.n_dims, p)
         except EigenbodyError as exc:
             return fail(f"eigenmap failed: {exc}" + comp_msg, idx=idx, pts=pts, n=n, dropped=dropped)
     timings["eigenmap"] = time.perf_counter() - t1
@@ -155,9 +165,9 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     types: list[int] = []
     chains_info = []
     reasons = []
-    sub = np.arange(n)  # nodes of this round's graph
-    Z = Y * np.sqrt(n)
-    Wr = W
+    sub = core  # nodes of this round's graph
+    Z = Yc * np.sqrt(core.size)
+    Wr = Wc
     if p.contact_edge_ratio > 0 and embedding is None:
         # grid edges between touching surfaces (a hand on a hip): cut them and re-embed, until none is left
         n_cut = 0
@@ -173,8 +183,9 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
             except EigenbodyError:
                 break
             n_cut += int(cmask.sum() // 2)
-            Wr, Y, lam, Z = W_try, Y2, lam2, Y2 * np.sqrt(n)
+            Wr, Yc, lam, Z = W_try, Y2, lam2, Y2 * np.sqrt(core.size)
         info["contact_edges"] = n_cut
+    Y = _fill_embedding(W, core, Yc, n)
     for rnd in range(p.max_rounds):
         chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n)
         info.setdefault("attempts", []).append(attempts)
@@ -410,6 +421,45 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
         touching = touching[touching >= 0]
         out.append((nodes, t - t.min(), 2 if touching.size >= 2 else 1))
     return out
+
+
+def _strand_free(W, max_degree: int) -> np.ndarray:
+    """Mask of the nodes left after peeling, repeatedly, every node with at most ``max_degree`` neighbours left."""
+    deg = np.diff(W.indptr).astype(np.int64)
+    keep = np.ones(W.shape[0], bool)
+    ptr, ind = W.indptr, W.indices
+    todo = list(np.flatnonzero(deg <= max_degree))
+    while todo:
+        i = todo.pop()
+        if not keep[i]:
+            continue
+        keep[i] = False
+        for j in ind[ptr[i] : ptr[i + 1]]:
+            if keep[j]:
+                deg[j] -= 1
+                if deg[j] <= max_degree:
+                    todo.append(int(j))
+    return keep
+
+
+def _fill_embedding(W, core, Yc, n) -> np.ndarray:
+    """(n, d) embedding: ``Yc`` on the core nodes, copied breadth-first from the nearest core node elsewhere."""
+    if core.size == n:
+        return Yc
+    Y = np.zeros((n, Yc.shape[1]))
+    Y[core] = Yc
+    done = np.zeros(n, bool)
+    done[core] = True
+    q = deque(int(i) for i in core)
+    ptr, ind = W.indptr, W.indices
+    while q:
+        i = q.popleft()
+        for j in ind[ptr[i] : ptr[i + 1]]:
+            if not done[j]:
+                done[j] = True
+                Y[j] = Y[i]
+                q.append(int(j))
+    return Y
 
 
 def _end_contacts(W, segid, site, sid, frac):

@@ -129,6 +129,23 @@ def test_leg_bent_at_the_knee_is_one_chain(shapes):
     assert sorted(t[2] for t in off).count(5) == 2, off
 
 
+def test_one_voxel_strand_is_left_out_of_the_eigenmap(shapes):
+    # a carve can leave a one-voxel-thin strand (walk, random_subject(2), ring of 8 cameras): its localised
+    # mode takes an eigenvector and the largest norm, so no start passed the start-norm test (ok=False)
+    idx, pts, lab = shapes.synth_body("star")
+    top = idx[np.argmax(idx[:, 2])]
+    strand = top + np.arange(1, 13)[:, None] * np.array([0, 0, 1])
+    idx2, lab2 = np.r_[idx, strand], np.r_[lab, np.full(12, 2, np.uint8)]
+    seg = segment_nodes(idx2, idx2 * 0.02)
+    assert seg.ok and seg.info["strand_nodes"] == 12, seg.message
+    table = shapes.purity_table(seg, lab2)
+    assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    assert all(t[3] >= 0.95 for t in table if t[2] in LIMBS), table
+    # the strand's nodes within leftover_max_hops (3) of a segment join it; the rest stay unassigned
+    assert np.array_equal(seg.segment_id[-12:] >= 0, np.arange(12) < 3)
+    assert not segment_nodes(idx2, idx2 * 0.02, SegmentParams(strand_max_degree=0)).ok
+
+
 def test_contact_edges_between_touching_rods():
     # two rods touching at one tip: the few edges of the contact are long in eigenspace, the rest are not
     from segment import build_graph, laplacian_eigenmap
