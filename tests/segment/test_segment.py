@@ -328,14 +328,17 @@ def test_pictures(shapes, tmp_path):
     assert plot_segments_3d(seg2, tmp_path / "flat.png")
 
 
-@pytest.mark.parametrize("pose", ["t_pose", "star"])
-def test_real_carve_of_a_synth_render(pose):
+# carves of the other open-pose cases (docs/segment.md, "On carves of renders"): reach up and random subjects 1
+# and 3 hold as well (trunk 0.88-0.92, limbs 0.96-1.00); walk and run keep the upper arms in the trunk (trunk
+# 0.66-0.84), the default A pose's arm takes the phantom wedge (0.83), subject 2's arms 0.89-0.95
+@pytest.mark.parametrize(("pose", "subject"), [("t_pose", None), ("star", None), ("reach_up", 3)])
+def test_real_carve_of_a_synth_render(pose, subject):
     # carving adds phantom voxels (7-16 % here); label_points gives each the
     # nearest part, so limb chains that take a phantom wedge at the shoulder
     # score a little lower than on voxelize_body (measured 0.951-1.000)
     synth = pytest.importorskip("synth", reason="needs synth (renders with pyrender on OSMesa)")
     carve = pytest.importorskip("carve", reason="needs carve.carve_frame")
-    body = synth.pose_body(synth.default_subject(), pose)
+    body = synth.pose_body(synth.default_subject() if subject is None else synth.random_subject(subject), pose)
     rig = synth.ring_rig(8)
     sil, _ = synth.render(body, rig, labels=True)
     res = carve.carve_frame(rig, sil, carve.CarveParams(voxel_size_m=0.02))
