@@ -627,7 +627,7 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     leftover = sorted(best.terms["leftover"])
     msg = [f"registered {len(best.assignment)}/{len(model.parts)} parts of {model.name!r} from "
            f"{len(seg.segments)} segments; P = {best.probability:.3g} (best of {len(cands)}"
-           f"{', search truncated' if state['truncated'] else ''})"]
+           f"{', search truncated at max_search_nodes: the best found may not be the most probable' if state['truncated'] else ''})"]
     if repair_notes:
         msg.append("bad skeleton curves in the segmentation: " + "; ".join(repair_notes))
     if split_notes:

@@ -51,13 +51,24 @@ def format_report(registration: Registration, max_candidates: int | None = None)
     lines = [f"registration: {'ok' if r.ok else 'FAILED'}", f"  {r.message}"]
     if not r.ok or r.best is None:
         return "\n".join(lines) + "\n"
-    lines.append(f"  stature estimate: {r.stature_m:.3f} m; left/right confident: "
-                 f"{r.left_right_confident}")
     info = r.info
+    parts = [f"volume {info['stature_volume_m']:.3f} m" if np.isfinite(info.get("stature_volume_m", np.nan))
+             else None,
+             f"chain lengths {r.best.terms['chain_scale_m']:.3f} m" if "chain_scale_m" in r.best.terms
+             else None]
+    parts = [p for p in parts if p]
+    lines.append(f"  stature estimate: {r.stature_m:.3f} m" + (f" ({', '.join(parts)})" if parts else "")
+                 + f"; left/right confident: {r.left_right_confident}")
     if "seconds" in info:
         lines.append(f"  {info.get('n_segments')} segments, {info.get('n_chains')} chains "
                      f"({info.get('n_merged_chains')} merged), {info.get('n_candidates')} candidates, "
                      f"{1000 * info['seconds']:.1f} ms")
+    if "search_nodes" in info:
+        lines.append(f"  search: {info['search_nodes']} nodes visited, {info.get('pruned_branches', 0)} "
+                     f"branches cut by the bound, {info.get('dropped_improbable', 0)} candidates not "
+                     "listed (far behind, or beyond the list's length)"
+                     + ("; TRUNCATED at max_search_nodes: the best is the best found"
+                        if info.get("truncated") else "; complete"))
     b = r.best
     lines.append("")
     lines.append(f"best candidate: P = {b.probability:.4g} (unnormalised log10 P = "

@@ -68,6 +68,8 @@ def test_truncation_is_reported(make_seg, human):
     reg = register.register(seg, params=register.RegisterParams(max_search_nodes=40))
     assert reg.info["truncated"] and "search truncated" in reg.message
     assert reg.info["search_nodes"] <= 41
+    assert "TRUNCATED at max_search_nodes" in register.format_report(reg)
+    assert "; complete" in register.format_report(register.register(seg))
 
 
 def test_small_extra_piece_is_left_out_and_absorbed(make_seg, human):

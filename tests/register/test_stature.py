@@ -93,3 +93,5 @@ def test_volume_stature_independent_of_assignment(make_seg, human):
         assert lo - 1e-9 <= c.terms["stature_m"] <= hi + 1e-9
     off = volume_stature(seg, register.default_body_model(), register.RegisterParams(stature_volume_sigma=0))
     assert off == (0.0, 0.0)
+    text = register.format_report(reg)
+    assert f"stature estimate: {reg.stature_m:.3f} m (volume {np.exp(log_s):.3f} m, chain lengths" in text
