@@ -239,7 +239,9 @@ def segment_baseline(method: str, segmentation, params: BaselineParams | None = 
     method : {"kmeans", "geodesic"}
     segmentation : segment.Segmentation
         The method's own segmentation of the frame: its nodes, positions and
-        eigenmap are reused, so every method sees the same voxels.
+        eigenmap are reused, so every method sees the same voxels (k-means
+        re-solves the eigenmap of the whole graph when the method cut contact
+        edges before embedding, so that it stays the paper's eigenmap).
     params : BaselineParams, optional
     segment_params : segment.SegmentParams, optional
         For the graph, the curve fitting and the end graph (as the method uses).
@@ -249,7 +251,13 @@ def segment_baseline(method: str, segmentation, params: BaselineParams | None = 
     p = params or BaselineParams()
     sp_ = segment_params or segment.SegmentParams()
     if method == "kmeans":
-        seg_id, t = kmeans_partition(segmentation.embedding, p)
+        Y = segmentation.embedding
+        if segmentation.info.get("contact_edges", 0):
+            # the method re-embedded a graph with its contact edges cut; the baseline stays
+            # k-means of the paper's eigenmap, of the whole neighbourhood graph
+            W = segment.build_graph(segmentation.node_index, sp_.connectivity, sp_.weights)
+            Y = segment.laplacian_eigenmap(W, Y.shape[1], sp_)[0]
+        seg_id, t = kmeans_partition(Y, p)
     elif method == "geodesic":
         W = segment.build_graph(segmentation.node_index, sp_.connectivity, "unit")
         seg_id, t = geodesic_partition(W, segmentation.points_world, p)
