@@ -222,16 +222,26 @@ def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: fl
             j = model.part(spec.part).proximal_junction
             at_start = j == model.root.proximal_junction
             target = root[0] if at_start else root[-1]
-            q = None
+            q = on_axis = None
             if (spec.level_ratio is not None or spec.lateral_ratio is not None) and len(root) >= 2:
                 chord = (root[-1] - root[0]) if at_start else (root[0] - root[-1])
                 n = np.linalg.norm(chord)
                 if n > 0:
                     q = level_point(spec, curve, target, chord / n, stature_m)
+                    if q is not None and spec.level_on_axis and spec.level_ratio is not None:
+                        centre, d = axis_line(curve, spec.axis_window)
+                        if abs(float(d @ chord)) / n >= spec.level_min_cos:
+                            on_axis = (centre, d, chord / n)
             if spec.toward_junction:
                 p = p + spec.toward_junction * (target - p)
             if q is not None:
                 p = spec.level_weight * q + (1.0 - spec.level_weight) * p
+                if on_axis is not None:
+                    # a level rule blends heights: the joint stays on the part's axis line,
+                    # at the blended level (the limb-length point is off the axis: pulled
+                    # towards the junction)
+                    centre, d, into = on_axis
+                    p = centre + (float((p - centre) @ into) / float(d @ into)) * d
         out[spec.name] = p
         if spec.kind in ("along", "proximal") and spec.part != model.root.name:
             out[f"__proximal__{spec.part}"] = p

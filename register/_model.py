@@ -150,7 +150,11 @@ class JointSpec:
     (the shoulder of an arm held out level), else the ``kind`` rule (with
     ``toward_junction``) is used. The level (or lateral) point is blended with
     the ``kind`` rule's point: ``level_weight`` of the way from the latter to
-    the former (1 = the level point alone).
+    the former (1 = the level point alone). With ``level_on_axis`` the blend
+    is of the two points' levels instead: the joint is the point of the axis
+    line at the blended level (the limb-length point, pulled ``toward_junction``
+    off the axis, then only sets the height; off by default, see
+    docs/register.md).
 
     Otherwise the joint finally moves ``toward_junction`` of the way to the
     root's end at the part's proximal junction (hips towards the pelvis: the
@@ -173,6 +177,7 @@ class JointSpec:
     level_min_cos: float = 0.4
     level_weight: float = 1.0
     lateral_ratio: float | None = None
+    level_on_axis: bool = False
 
 
 @dataclass(frozen=True)
@@ -328,6 +333,11 @@ def _validate(m: BodyModel) -> None:
                 hi < j.chord_end <= 1.0):
             raise _err(m.name, f"joint {j.name!r}: fraction, window and chord_end must lie in [0, 1] "
                        "with window[1] < chord_end")
+        if not isinstance(j.level_on_axis, bool):
+            raise _err(m.name, f"joint {j.name!r}: level_on_axis must be true or false, found "
+                       f"{j.level_on_axis!r}")
+        if j.level_on_axis and j.level_ratio is None:
+            raise _err(m.name, f"joint {j.name!r}: level_on_axis needs a level_ratio")
         if j.level_ratio is not None or j.lateral_ratio is not None:
             alo, ahi = j.axis_window
             if j.kind not in ("along", "proximal") or j.part == m.parts[0].name:
@@ -417,6 +427,7 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 level_min_cos=float(j.get("level_min_cos", 0.4)),
                 level_weight=float(j.get("level_weight", 1.0)),
                 lateral_ratio=None if j.get("lateral_ratio") is None else float(j["lateral_ratio"]),
+                level_on_axis=j.get("level_on_axis", False),
             )
             for j in d.get("joints", ())
         )
