@@ -120,19 +120,50 @@ class SegmentParams:
     max_rounds: int = 1
     """Rounds of growing; after each, the unassigned nodes are re-embedded (own eigenmap) and grown again (departure)."""
     thin_part_radius_m: float = 0.0
-    """Off (0) by default. When > 0, before the remainder becomes a segment, its nodes thinner than this
-    radius (metres, for pixels in the points' units: not covered by any ball of this radius that fits
-    inside the nodes) form candidate pieces, split off as segments: limbs fused with the trunk along
-    their length (departure F, see docs: 0.07 gives the arms of the default subject's ``arms_at_sides``
-    0.92-0.93 pure, but not those of other subjects nor of a visual hull, hence off)."""
+    """Thin parts (departure F): after growing, before the remainder becomes a segment, the free nodes thinner
+    than a radius (not covered by any ball of that radius that fits inside the nodes) form candidate
+    pieces, split off as segments: limbs fused with the trunk along their length (arms hanging against
+    the body). When > 0, this fixed radius (metres, for pixels in the points' units) is used; 0 (default)
+    uses the relative radii of ``thin_part_radius_fraction``."""
+    thin_part_radius_fraction: float = 0.6
+    """... the largest thin-part radius as a fraction of the body's largest inscribed radius (the maximum of its
+    distance transform: the trunk's half-thickness), so that it scales with the subject; 0 with
+    ``thin_part_radius_m`` = 0 switches thin parts off."""
+    thin_part_radius_fraction_min: float = 0.5
+    """... the split is tried at fractions from this one up to ``thin_part_radius_fraction`` in steps of
+    ``thin_part_radius_step``, smallest first, each on the nodes still free (a thin subject's arms are found
+    at the smallest radius, a heavier one's at a larger; 0: the largest only)."""
+    thin_part_radius_step: float = 0.05
+    """... the step between those fractions."""
+    thin_part_buffer_fraction: float = 0.57
+    """... thin nodes within this fraction of the radius (as graph hops of one node spacing) of a segment are
+    left out (the chains' stubs at the shoulder and hip); 0: ``thin_part_buffer_m`` instead."""
     thin_part_buffer_m: float = 0.04
-    """... thin nodes closer than this (metres, as graph hops of one node spacing) to a grown chain are
-    left out (the chains' stubs at the shoulder and hip)."""
+    """... the buffer in metres when ``thin_part_buffer_fraction`` is 0."""
+    thin_part_tube: float = 1.6
+    """... a kept piece gives back (to the remainder) its voxels farther from its own 3-D skeleton curve than
+    this multiple of their median distance (the trunk's edge and a thigh's top beside an arm; 0: off)."""
+    thin_part_regrow: bool = False
+    """... a piece that fails the spread test (two limbs in contact) is segmented on its own eigenmap by
+    spline growing, and its chains that pass the linearity and spread tests are kept (measured: changes
+    one case of 80, bow for random_subject(3); off)."""
+    thin_part_attach_cos: float = 0.9
+    """... a kept piece that continues the attached end of a grown Type 1 chain is joined to it (the upper part
+    of a limb whose chain, grown from its tip, stopped where the limb lies against the trunk): its axis is
+    aligned with the chain's end direction, and so is the step from that end to the piece's nearest end,
+    both with |cos| >= this (0: never joined) ..."""
+    thin_part_attach_gap: float = 1.5
+    """... and that step (between end-zone centroids) is at most this multiple of the (largest) thin-part
+    radius."""
+    thin_part_min_depth: float = 1.2
+    """... a thin piece is kept only when the 90th percentile of its nodes' depth in the body (distance to the
+    outside, node spacings; 1 at the surface) is at least this (a limb has an inside, a strip of surface
+    does not)."""
     thin_part_linearity: float = 0.8
     """... a thin piece is kept when its 3-D points' first principal variance is at least this fraction."""
     thin_part_max_spread: float = 0.5
     """... and when its voxels' mean distance from its own 3-D skeleton curve is at most this fraction of
-    thin_part_radius_m (one limb; a hand resting on a thigh makes a branched arm+thigh piece)."""
+    the thin-part radius (one limb; a hand resting on a thigh makes a branched arm+thigh piece)."""
     merge_broken_chains: bool = True
     """Join two grown chains that meet end to end with no other segment at that joint (a limb whose growing
     stopped at a sharp bend, such as a running leg's knee; departure I)."""
@@ -179,10 +210,12 @@ class SegmentParams:
             raise EigenbodyError(
                 f"SegmentParams.unassigned_fraction: expected in [0, 1), got {self.unassigned_fraction}"
             )
-        if self.thin_part_radius_m < 0 or self.thin_part_buffer_m < 0:
+        if min(self.thin_part_radius_m, self.thin_part_buffer_m, self.thin_part_radius_fraction,
+               self.thin_part_buffer_fraction) < 0:
             raise EigenbodyError(
-                f"SegmentParams.thin_part_radius_m, thin_part_buffer_m: expected >= 0, got "
-                f"{self.thin_part_radius_m}, {self.thin_part_buffer_m}"
+                f"SegmentParams.thin_part_radius_m, thin_part_buffer_m, thin_part_radius_fraction, "
+                f"thin_part_buffer_fraction: expected >= 0, got {self.thin_part_radius_m}, "
+                f"{self.thin_part_buffer_m}, {self.thin_part_radius_fraction}, {self.thin_part_buffer_fraction}"
             )
         if self.strand_max_degree < 0:
             raise EigenbodyError(f"SegmentParams.strand_max_degree: expected >= 0, got {self.strand_max_degree}")

@@ -226,15 +226,31 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         return fail(f"no 1-D structure found: no chain with a strong 1-D structure was grown ({reason})"
                     + comp_msg, idx=idx, pts=pts, Y=Y, lam=lam, n=n, dropped=dropped)
     n_thin = 0
-    if p.thin_part_radius_m > 0:
+    radii: list = []
+    if p.thin_part_radius_m > 0 or p.thin_part_radius_fraction > 0:
         thin_info: list = []
         info["thin_parts"] = thin_info
-        for nodes, t, typ in _thin_parts(idx, pts, Y, W, segid, p, n, p.thin_part_radius_m / spacing,
-                                         int(round(p.thin_part_buffer_m / spacing)), thin_info):
-            segid[nodes] = len(types)
-            site[nodes] = t
-            types.append(typ)
-            n_thin += 1
+        depth = _node_depth(idx)
+        if p.thin_part_radius_m > 0:
+            radii = [p.thin_part_radius_m / spacing]
+        else:
+            fr = [p.thin_part_radius_fraction]
+            if 0 < p.thin_part_radius_fraction_min < p.thin_part_radius_fraction:
+                nstep = int(np.floor((p.thin_part_radius_fraction - p.thin_part_radius_fraction_min)
+                                     / max(p.thin_part_radius_step, 1e-6) + 1e-9))
+                fr = [p.thin_part_radius_fraction_min + i * p.thin_part_radius_step for i in range(nstep + 1)]
+                if fr[-1] < p.thin_part_radius_fraction - 1e-9:
+                    fr.append(p.thin_part_radius_fraction)
+            radii = [f * float(depth.max()) for f in fr]
+        info["thin_part_radii_m"] = [float(r * spacing) for r in radii]
+        for r_nodes in radii:
+            buf = p.thin_part_buffer_fraction * r_nodes if p.thin_part_buffer_fraction > 0 else p.thin_part_buffer_m / spacing
+            for nodes, t, typ in _thin_parts(idx, pts, Y, W, segid, p, n, r_nodes, int(round(buf)), thin_info,
+                                             spacing, depth):
+                segid[nodes] = len(types)
+                site[nodes] = t
+                types.append(typ)
+                n_thin += 1
     info["n_thin_part_segments"] = n_thin
     if p.remainder_segments:
         for nodes, t, typ in _remainder_chains(W, segid, p, n):
@@ -246,6 +262,12 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     _assign_leftovers(W, segid, site, p.leftover_max_hops)
     info["leftover_before"] = n_left0
     info["leftover_after"] = int(np.sum(segid < 0))
+    if n_thin and p.thin_part_attach_cos > 0:
+        attached = _attach_thin_parts(segid, site, types, pts, n_grown, n_thin, p.merge_end_fraction,
+                                      p.thin_part_attach_cos, p.thin_part_attach_gap * max(radii) * spacing)
+        n_thin -= len(attached)
+        info["thin_parts_attached"] = attached
+        info["n_thin_part_segments"] = n_thin  # pieces left as segments of their own
     if p.merge_broken_chains:
         merged = _merge_broken_chains(W, segid, site, types, n_grown, p.merge_end_fraction)
         n_grown -= len(merged)
@@ -367,7 +389,36 @@ def local_thin_mask(node_index: np.ndarray, radius_nodes: float) -> np.ndarray:
     return ~covered[rel]
 
 
-def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: int, record: list):
+def max_inscribed_radius(node_index: np.ndarray) -> float:
+    """The largest distance (node spacings) from a node to the outside of the node set: the maximum of its
+    Euclidean distance transform (a body's is the trunk's half-thickness).
+
+    Parameters
+    ----------
+    node_index : (n, k) int
+        Grid indices of the nodes.
+
+    Returns
+    -------
+    float
+    """
+    return float(_node_depth(node_index).max())
+
+
+def _node_depth(node_index: np.ndarray) -> np.ndarray:
+    """(n,) Euclidean distance (node spacings) of each node to the nearest cell outside the node set (1 at the surface)."""
+    from scipy import ndimage
+
+    idx = np.asarray(node_index, dtype=np.int64)
+    lo = idx.min(axis=0) - 1
+    occ = np.zeros(tuple(idx.max(axis=0) - lo + 2), bool)
+    rel = tuple((idx - lo).T)
+    occ[rel] = True
+    return ndimage.distance_transform_edt(occ)[rel]
+
+
+def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: int, record: list,
+                spacing: float = 1.0, depth=None):
     """Elongated connected pieces of the free nodes' thin part: limbs fused with the trunk along their length.
 
     Thin nodes are those of :func:`local_thin_mask`, less those within
@@ -391,35 +442,79 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
     nc, lab = connected_components(W[thin][:, thin].tocsr())
     min_size = max(p.n0, p.min_segment_fraction * n)
     out = []
-    for c in range(nc):
-        nodes = thin[lab == c]
-        if nodes.size < min_size:
-            break  # components are sorted by size
+    max_spread = p.thin_part_max_spread * radius_nodes * spacing
+
+    def piece_test(nodes, t, rec):
+        if depth is not None:
+            # a limb has an inside; a strip of the trunk's surface (between a quadruped's legs) does not
+            rec["depth90"] = d90 = float(np.percentile(depth[nodes], 90))
+            if d90 < p.thin_part_min_depth:
+                return False
         x = idx[nodes].astype(np.float64)
         s = np.linalg.svd(x - x.mean(axis=0), compute_uv=False) ** 2
-        lin = float(s[0] / max(s.sum(), 1e-12))
-        rec = {"nodes": int(nodes.size), "linearity": lin, "kept": False}
-        record.append(rec)
+        rec["linearity"] = lin = float(s[0] / max(s.sum(), 1e-12))
         if lin < p.thin_part_linearity:
-            continue
-        sub = W[nodes][:, nodes].tocsr()
-        try:
-            y, _, _ = laplacian_eigenmap(sub, 1, p)
+            return False
+        if t is None:
+            sub = W[nodes][:, nodes].tocsr()
+            try:
+                y, _, _ = laplacian_eigenmap(sub, 1, p)
+            except EigenbodyError:
+                return False
             t = y[:, 0] * np.sqrt(nodes.size)
-        except EigenbodyError:
-            continue
         # one limb lies close to its own skeleton curve; two limbs in contact (a hand on a
         # thigh) make a branched piece whose curve follows one branch only
         site_tmp = np.full(n, np.nan)
         site_tmp[nodes] = t
-        spread = _make_segment(0, 1, nodes, site_tmp, pts, Y, p).mean_thickness_m
-        rec["spread"] = float(spread)
-        if spread > p.thin_part_max_spread * p.thin_part_radius_m:
-            continue
-        rec["kept"] = True
+        rec["spread"] = spread = float(_make_segment(0, 1, nodes, site_tmp, pts, Y, p).mean_thickness_m)
+        return t if spread <= max_spread else False
+
+    def keep(nodes, t):
+        if p.thin_part_tube > 0:
+            site_tmp = np.full(n, np.nan)
+            site_tmp[nodes] = t
+            sg = _make_segment(0, 1, nodes, site_tmp, pts, Y, p)
+            dist, _ = _nearest(pts[sg.nodes], sg.curve_world)
+            m = dist <= p.thin_part_tube * np.median(dist)
+            nodes, t = sg.nodes[m], sg.site_t[m]
+            # the largest connected piece of what is kept
+            nc2, lab2 = connected_components(W[nodes][:, nodes].tocsr())
+            nodes, t = nodes[lab2 == 0], t[lab2 == 0]
         touching = np.unique(segid[W[nodes].indices])
         touching = touching[touching >= 0]
         out.append((nodes, t - t.min(), 2 if touching.size >= 2 else 1))
+
+    for c in range(nc):
+        nodes = thin[lab == c]
+        if nodes.size < min_size:
+            break  # components are sorted by size
+        rec = {"nodes": int(nodes.size), "kept": False, "radius_m": float(radius_nodes * spacing)}
+        record.append(rec)
+        t = piece_test(nodes, None, rec)
+        if t is not False:
+            rec["kept"] = True
+            keep(nodes, t)
+            continue
+        if not p.thin_part_regrow or "spread" not in rec or nodes.size < 2 * min_size:
+            continue
+        # two limbs in contact: grow chains on the piece's own eigenmap (a tree of 1-D parts)
+        sub = W[nodes][:, nodes].tocsr()
+        try:
+            y, _, _ = laplacian_eigenmap(sub, p.n_dims, p)
+        except EigenbodyError:
+            continue
+        chains, _, _ = grow_chains(y * np.sqrt(nodes.size), p, sub, n_ref=n)
+        rec["regrown"] = []
+        for ch in chains:
+            cn = nodes[ch.nodes]
+            r2 = {"nodes": int(cn.size), "kept": False}
+            rec["regrown"].append(r2)
+            if cn.size < min_size:
+                continue
+            t2 = piece_test(cn, ch.site_t, r2)
+            if t2 is not False:
+                r2["kept"] = True
+                keep(cn, np.asarray(t2, np.float64))
     return out
 
 
@@ -515,23 +610,80 @@ def _merge_broken_chains(W, segid, site, types, n_grown, frac) -> list:
         if found is None:
             return merged
         a, ea, b, eb = found
-        na, nb = np.flatnonzero(segid == a), np.flatnonzero(segid == b)
-        ta, tb = site[na], site[nb]
-        ta = ta.max() - ta if ea == 0 else ta - ta.min()  # A's touching end at its largest t
-        tb = tb - tb.min() if eb == 0 else tb.max() - tb  # B's touching end at its smallest t
-        # free ends: a Type 1 chain's end 0 (site values grow from the free end)
-        free_a = types[a] == 1 and ea == 1
-        free_b = types[b] == 1 and eb == 1
-        t_all = np.r_[ta, ta.max() + tb]
-        if free_b and not free_a:
-            t_all = t_all.max() - t_all  # the free end first
-        site[na], site[nb] = t_all[: na.size], t_all[na.size:]
-        segid[nb] = a
-        types[a] = 1 if (free_a or free_b) else 2
-        segid[segid > b] -= 1
-        del types[b]
+        _join_chains(segid, site, types, a, ea, b, eb)
         n_grown -= 1
         merged.append((a, b))
+
+
+def _join_chains(segid, site, types, a, ea, b, eb) -> None:
+    """Merge segment ``b`` into ``a``, A's end ``ea`` meeting B's end ``eb``; ids above ``b`` shift down."""
+    na, nb = np.flatnonzero(segid == a), np.flatnonzero(segid == b)
+    ta, tb = site[na], site[nb]
+    ta = ta.max() - ta if ea == 0 else ta - ta.min()  # A's touching end at its largest t
+    tb = tb - tb.min() if eb == 0 else tb.max() - tb  # B's touching end at its smallest t
+    # free ends: a Type 1 chain's end 0 (site values grow from the free end)
+    free_a = types[a] == 1 and ea == 1
+    free_b = types[b] == 1 and eb == 1
+    t_all = np.r_[ta, ta.max() + tb]
+    if free_b and not free_a:
+        t_all = t_all.max() - t_all  # the free end first
+    site[na], site[nb] = t_all[: na.size], t_all[na.size:]
+    segid[nb] = a
+    types[a] = 1 if (free_a or free_b) else 2
+    segid[segid > b] -= 1
+    del types[b]
+
+
+def _attach_thin_parts(segid, site, types, pts, n_grown, n_thin, frac, min_cos, max_gap) -> list:
+    """Join a thin piece to the grown chain of the same limb when it continues that chain's attached end.
+
+    A chain grown from a hand can stop where the upper arm lies against the
+    trunk; the thin-part split then finds the upper arm as a piece of its own,
+    beyond the buffer. The piece is joined to a Type 1 chain when the centroid
+    of one of its end zones lies within ``max_gap`` of the centroid of the
+    chain's attached end zone (end 1), the piece's axis is aligned with the
+    chain's end direction and the step from the chain's end to the piece's end
+    continues that direction (both ``|cos| >= min_cos``; a head chain's neck end
+    beside an upper arm fails the second). Returns the (chain id, piece id) pairs
+    joined, ids at the time of each join.
+    """
+    joined = []
+
+    def zones(i):
+        nodes = np.flatnonzero(segid == i)
+        t = site[nodes]
+        return nodes, (nodes[t <= np.quantile(t, frac)], nodes[t >= np.quantile(t, 1 - frac)])
+
+    def axis(x):
+        return np.linalg.svd(x - x.mean(axis=0), full_matrices=False)[2][0]
+
+    while True:
+        found = None
+        for b in range(n_grown, n_grown + n_thin):
+            nb, zb = zones(b)
+            db = axis(pts[nb])
+            for a in range(n_grown):
+                if types[a] != 1:
+                    continue
+                na, za = zones(a)
+                ta = site[na]
+                end_a = pts[za[1]].mean(axis=0)
+                da = axis(pts[na[ta >= np.quantile(ta, 1 - 2 * frac)]])
+                gaps = [float(np.linalg.norm(pts[z].mean(axis=0) - end_a)) for z in zb]
+                eb = int(np.argmin(gaps))
+                step = pts[zb[eb]].mean(axis=0) - end_a
+                if (gaps[eb] <= max_gap and abs(float(da @ db)) >= min_cos
+                        and abs(float(step @ da)) >= min_cos * max(float(np.linalg.norm(step)), 1e-12)):
+                    found = (a, b, eb)
+                    break
+            if found:
+                break
+        if found is None:
+            return joined
+        a, b, eb = found
+        _join_chains(segid, site, types, a, 1, b, eb)
+        n_thin -= 1
+        joined.append((a, b))
 
 
 def _assign_leftovers(W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, max_hops: int) -> None:

@@ -166,52 +166,82 @@ def test_contact_edges_between_touching_rods():
     assert mask.sum() < 0.01 * mask.size
 
 
-@pytest.mark.xfail(strict=True, reason="known limitation (docs/segment.md, 'Contact poses'): with the arms fused "
-                   "to the trunk along their length no arm mode is among the first 6 (or 10) eigenvectors, so no arm "
-                   "chain is grown; the opt-in thin-part split (thin_part_radius_m) separates them on the default "
-                   "subject's voxelisation only, so it is off (not on random subjects 1-3, nothing on visual hulls)")
-def test_contact_pose_separates_the_arms(shapes):
-    idx, pts, lab = shapes.synth_body("arms_at_sides")
+OFF = SegmentParams(thin_part_radius_fraction=0.0)  # departure F switched off
+# arms_at_sides for random_subject(1) (the heavier subject): no thin piece of segment size outside the buffer
+# at 0.5-0.6 of its trunk's inscribed radius (7.0-8.4 cm); at 0.62-0.65 the arm pieces take the thigh tops and
+# the trunk's edge: 3:0.70-0.73(279-300) (docs/segment.md, F)
+_CONTACT_FAILS = {1: "random_subject(1): no arm piece at 0.5-0.6 of the body's inscribed radius (arms 0.70-0.73 "
+                     "at 0.62-0.65: the thigh tops and the trunk's edge join them)"}
+
+
+@pytest.mark.parametrize("subject", [
+    pytest.param(s, marks=[pytest.mark.xfail(strict=True, reason=_CONTACT_FAILS[s])] if s in _CONTACT_FAILS else [],
+                 id="default" if s is None else str(s))
+    for s in (None, 1, 2, 3)])
+def test_contact_pose_separates_the_arms(shapes, subject):
+    # arms pressed 25 % of their radius into the trunk along their length: no arm mode in the eigenmap; the
+    # thin-part split (departure F, radii relative to the body) gives each arm its own segment
+    idx, pts, lab = shapes.synth_body("arms_at_sides", 0.02, subject)
     seg = segment_nodes(idx, pts)
-    table = shapes.purity_table(seg, lab)
-    arms = [t for t in table if t[2] in (3, 4) and t[3] >= 0.9]
-    assert len(arms) == 2, table
-
-
-def test_thin_part_split_separates_arms_fused_along_their_length(shapes):
-    # opt-in departure F: the arms' voxels are not covered by a 7 cm ball inside the body
-    idx, pts, lab = shapes.synth_body("arms_at_sides")
-    p = SegmentParams(thin_part_radius_m=0.07)
-    seg = segment_nodes(idx, pts, p)
     assert seg.ok, seg.message
     table = shapes.purity_table(seg, lab)
-    arms = sorted(t[2] for t in table if t[2] in (3, 4) and t[3] >= 0.9)
-    assert arms == [3, 4], table
-    for t in table:
-        if t[2] in (3, 4):
-            # measured 277-279 of the 389 voxels of each arm (the buffer at shoulder and hip stays in the trunk)
-            assert t[1] >= 0.6 * np.sum(lab == t[2]), table
-    assert seg.info["n_thin_part_segments"] == 2
-    # without the split the arms stay in the trunk
-    assert not [t for t in shapes.purity_table(segment_nodes(idx, pts), lab) if t[2] in (3, 4)]
+    for arm in (3, 4):
+        mine = [t for t in table if t[2] == arm]
+        assert len(mine) == 1, table
+        # measured 0.97-0.98, 163-235 voxels (0.58-0.70 of the arm; the buffer at shoulder and hip and the
+        # voxels pressed into the trunk stay in the trunk)
+        assert mine[0][3] >= 0.95 and mine[0][1] >= 0.5 * np.sum(lab == arm), table
+    assert seg.info["n_thin_part_segments"] >= 2
+    if subject is None:
+        # without the split the arms stay in the trunk
+        assert not [t for t in shapes.purity_table(segment_nodes(idx, pts, OFF), lab) if t[2] in (3, 4)]
+
+
+def test_thin_part_continuing_a_chain_is_joined_to_it(shapes):
+    # walk: one arm's chain, grown from the hand, stops where the upper arm lies against the trunk; the
+    # split finds the upper arm beyond the buffer and joins it to that chain (4:1.00(207) -> 4:0.97(365))
+    idx, pts, lab = shapes.synth_body("walk")
+    seg = segment_nodes(idx, pts)
+    assert seg.info["thin_parts_attached"], seg.info["thin_parts"]
+    table = shapes.purity_table(seg, lab)
+    assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    arm = [t for t in table if t[2] == 4][0]
+    assert arm[3] >= 0.95 and arm[1] >= 0.8 * np.sum(lab == 4), table
 
 
 def test_thin_part_split_rejects_an_arm_resting_on_a_thigh(shapes):
     # sitting with the hands on the thighs: arm + thigh make one thin, elongated but branched piece
     idx, pts, _ = shapes.synth_body("sit")
-    p = SegmentParams(thin_part_radius_m=0.07)
-    seg = segment_nodes(idx, pts, p)
+    seg = segment_nodes(idx, pts)
     assert seg.info["n_thin_part_segments"] == 0
-    pieces = seg.info["thin_parts"]
-    assert pieces and all(r["spread"] > p.thin_part_max_spread * p.thin_part_radius_m for r in pieces), pieces
+    pieces = [r for r in seg.info["thin_parts"] if "spread" in r]
+    assert pieces and all(r["spread"] > SegmentParams().thin_part_max_spread * r["radius_m"] for r in pieces), pieces
 
 
 def test_thin_part_split_leaves_an_open_pose_unchanged(shapes):
     idx, pts, _ = shapes.synth_body("t_pose")
-    off = segment_nodes(idx, pts)
-    on = segment_nodes(idx, pts, SegmentParams(thin_part_radius_m=0.07))
-    assert on.info["n_thin_part_segments"] == 0
+    off = segment_nodes(idx, pts, OFF)
+    on = segment_nodes(idx, pts)
+    assert on.info["n_thin_part_segments"] == 0 and len(on.info["thin_part_radii_m"]) == 3
     assert np.array_equal(off.segment_id, on.segment_id)
+
+
+def test_fixed_thin_part_radius(shapes):
+    # thin_part_radius_m > 0 overrides the relative radii (the default subject's arms at 7 cm)
+    idx, pts, lab = shapes.synth_body("arms_at_sides")
+    seg = segment_nodes(idx, pts, SegmentParams(thin_part_radius_m=0.07))
+    assert seg.info["thin_part_radii_m"] == [pytest.approx(0.07)]
+    arms = [t for t in shapes.purity_table(seg, lab) if t[2] in (3, 4)]
+    assert sorted(t[2] for t in arms) == [3, 4] and all(t[3] >= 0.95 for t in arms), arms
+
+
+def test_max_inscribed_radius():
+    # not in segment.__all__ (segment/__init__.py belongs to the lead)
+    from segment._segment import max_inscribed_radius
+
+    occ = np.zeros((20, 20, 20), bool)
+    occ[2:13, 2:18, 2:18] = True  # slab, 11 voxels thick: 6 voxels to the outside from its middle layer
+    assert max_inscribed_radius(np.argwhere(occ)) == pytest.approx(6.0)
 
 
 def test_local_thin_mask_on_a_rod_beside_a_slab():
