@@ -55,8 +55,9 @@ def test_paper_2d_example(shapes):
 # Open poses x subjects (None: synth.default_subject(); 1-3: synth.random_subject) where the test does
 # not hold yet, with the figures measured at 2 cm (label:purity(size); 1 trunk, 2 head, 3/4 arms, 5/6 legs;
 # docs/segment.md, "Every open pose, four subjects"). Walk and run are left out (to keep the suite short):
-#   walk, default: trunk 0.81 < 0.87, limbs 1.00 (test_hand_touching_a_hip_gives_an_arm_chain): the hanging
-#       arms' upper halves touch the trunk along their length and stay in it (arm chains 207/238 of 438/453)
+#   walk, default: trunk 0.84 < 0.87, limbs 0.97-1.00 (test_hand_touching_a_hip_gives_an_arm_chain): the hanging
+#       arms' upper halves touch the trunk along their length (arm chains 207/238 of 438/453; the thin-part
+#       split joins one upper arm: 4:0.97(365)); subject 1: its missing arm is a thin piece 4:0.98(373), trunk 0.83
 #   run, default: trunk 0.84, limbs 0.99-1.00 (upper arms and the back thigh's top in the trunk)
 #   walk, 1: 5 chains, one arm's mode is not among the first 6 eigenvectors (its chain stops at 56 nodes)
 #   run, 1: 5 chains, one arm missing (hand on the hip, upper arm on the trunk: a loop); trunk 0.72
