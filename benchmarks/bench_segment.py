@@ -184,11 +184,12 @@ def figures(folder: str) -> None:
                             title="arms_at_sides: the remainder re-embedded (own eigenmap), truth colours")
 
 
-THIN = dict(thin_part_radius_m=0.07)  # departure F (opt-in), the value measured in docs/segment.md
+THIN = dict(thin_part_radius_m=0.07)  # departure F at a fixed radius (the thin-mask study below)
+OFF = dict(thin_part_radius_fraction=0.0)  # departure F off (it is on by default, radius from the body)
 
 
 def contact_study(folder: str | None) -> None:
-    """Every synth pose with the thin-part split off and on (departure F); pictures into ``folder``."""
+    """Every synth pose with the thin-part split off and on (the default; departure F); pictures into ``folder``."""
     import synth
     from segment import local_thin_mask, plot_segments_3d
 
@@ -196,14 +197,14 @@ def contact_study(folder: str | None) -> None:
     for pose in synth.POSES:
         idx, pts, lab = body_nodes(pose, 0.02)
         row = []
-        for kw in ({}, THIN):
+        for kw in (OFF, {}):
             seg, t = timed(segment_nodes, idx, pts, SegmentParams(**kw))
             row.append(f"{len(seg.segments)} segs {t:.2f} s: "
                        + " ".join(f"{lb}:{p:.2f}({m})" for lb, p, m in _purities(seg, lab)))
-            if folder and kw and pose in ("arms_at_sides", "walk"):
+            if folder and not kw and pose in ("arms_at_sides", "walk"):
                 plot_segments_3d(seg, os.path.join(folder, f"{pose}_thin_parts_3d.png"), dpi=80,
                                  views=((10, -90), (10, 0)), title=f"{pose}, thin parts on: {len(seg.segments)} segments")
-            if folder and not kw and pose == "arms_at_sides":
+            if folder and kw and pose == "arms_at_sides":
                 plot_segments_3d(seg, os.path.join(folder, f"{pose}_ours_3d.png"), dpi=80,
                                  views=((10, -90), (10, 0)), title=f"{pose}, default: {len(seg.segments)} segments")
         print(f"{pose:>14} off {row[0]}\n{'':>14} on  {row[1]}", flush=True)
@@ -215,7 +216,7 @@ def contact_study(folder: str | None) -> None:
             idx = np.argwhere(occ).astype(np.int64)
             pts, lab = origin + 0.02 * idx, lab_g[occ]
             row = [" ".join(f"{lb}:{p:.2f}({m})" for lb, p, m in _purities(segment_nodes(idx, pts, SegmentParams(**kw)),
-                                                                           lab)) for kw in ({}, THIN)]
+                                                                           lab)) for kw in (OFF, {})]
             print(f"  subject {sub} {pose:>14}: " + ("same" if row[0] == row[1] else f"{row[0]}\n{'':>27}-> {row[1]}"),
                   flush=True)
     # the thin mask on the exact voxelisation and on a visual hull of the same body (8-camera ring)
