@@ -46,7 +46,9 @@ def _segment_quality(seg, tl, n_parts, origin):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("pose", ["t_pose", "a_pose", "star"])
+# every open pose but run, where segment gives 5 chains at 3 cm (an arm glued to the
+# trunk along its length: the segment issue)
+@pytest.mark.parametrize("pose", ["t_pose", "a_pose", "star", "reach_up", "walk"])
 def test_open_pose_through_segment(pose):
     body = synth.pose_body(synth.default_subject(), pose, (0.0, 0.0, 0.0), 35.0)
     origin, occ, lab = synth.voxelize_body(body, VOXEL_M)
