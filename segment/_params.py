@@ -169,6 +169,20 @@ class SegmentParams:
     stopped at a sharp bend, such as a running leg's knee; departure I)."""
     merge_end_fraction: float = 0.15
     """... a chain's end zone is this fraction of its nodes at each end (by site value)."""
+    trim_splitting_chains: bool = False
+    """Cut back a grown Type 1 chain that divides the nodes left after growing (the trunk) into two or more
+    pieces larger than a segment (a heavy subject's leg chain grown on up the side of the trunk; departure K).
+    Off by default: on the standard suite's 80 clean cases 35 -> 42 register correctly and none gets worse,
+    but the quick suite's walk falls below its regression floor (label accuracy 0.789 -> 0.666, see docs)."""
+    trim_max_fraction: float = 0.6
+    """... the cut is searched only among this fraction of the chain's nodes nearest its attached end."""
+    trim_step_fraction: float = 0.05
+    """... in steps of this fraction of its nodes, from the free end: the chain is cut at the first step in
+    which at least ``trim_touch_fraction`` of its nodes have a grid neighbour left free (it runs along the
+    trunk there; a limb touches the trunk at its attached cap only)."""
+    trim_touch_fraction: float = 0.3
+    """... that fraction (without such a step: nodes given back from the attached end until the chain
+    touches one free piece)."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3

@@ -225,6 +225,10 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         # a remainder alone is no evidence of 1-D structure (a solid cube ends here)
         return fail(f"no 1-D structure found: no chain with a strong 1-D structure was grown ({reason})"
                     + comp_msg, idx=idx, pts=pts, Y=Y, lam=lam, n=n, dropped=dropped)
+    if p.trim_splitting_chains:
+        info["trimmed_chains"] = _trim_splitting_chains(
+            W, segid, site, types, n_grown, max(p.n0, p.min_segment_fraction * n), p.trim_max_fraction,
+            p.trim_step_fraction, p.trim_touch_fraction)
     n_thin = 0
     radii: list = []
     if p.thin_part_radius_m > 0 or p.thin_part_radius_fraction > 0:
@@ -839,3 +843,78 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
                                        dw, de, gap))
     conns.sort(key=lambda c: -c.probability)
     return EndGraph(tuple(conns), tuple(s.seg_type == 2 for s in segments))
+
+
+def _trim_splitting_chains(W, segid, site, types, n_grown, min_size, max_fraction, step_fraction,
+                           touch_fraction) -> list:
+    """Give back the attached end of a grown chain that cuts the free nodes (the trunk) in two (departure K).
+
+    A Type 1 chain grown from a limb's tip whose end test did not fire at the
+    junction (a heavy subject's thigh runs smoothly into the hip in eigenspace)
+    goes on up the side of the trunk; what is left of the trunk then falls
+    apart into pieces on either side of it, each of at least ``min_size``
+    nodes. A limb never divides the trunk, so such a chain is cut where it
+    begins to run along the free nodes: walking from its free end (smallest
+    site value) in steps of ``step_fraction`` of its nodes, the first step
+    in which at least ``touch_fraction`` of the nodes have a free grid
+    neighbour (a limb touches the trunk only at its attached cap; a chain
+    lying along the trunk's side touches it all the way). The cut is searched
+    only in the attached ``max_fraction`` of the chain (a foot resting on
+    something must not cut the leg off). Without such a step the nodes are
+    given back from the attached end, step by step, until the chain touches
+    one free piece only (at most ``max_fraction`` of them; otherwise the chain
+    is left as grown). Modifies ``segid`` and ``site`` in place; returns
+    ``(chain id, nodes given back)`` pairs.
+    """
+    trimmed = []
+    ptr, ind = W.indptr, W.indices
+    rows = np.repeat(np.arange(W.shape[0]), np.diff(ptr))
+
+    def big_pieces():
+        free = np.flatnonzero(segid < 0)
+        piece = np.full(segid.size, -1, np.int64)
+        if free.size == 0:
+            return piece, 0
+        nc, lab = connected_components(W[free][:, free].tocsr())
+        sizes = np.bincount(lab, minlength=nc)
+        piece[free] = np.where(sizes[lab] >= min_size, lab, -1)
+        return piece, int(np.sum(sizes >= min_size))
+
+    def touched(nodes, piece):
+        nb = piece[W[nodes].indices]
+        return np.unique(nb[nb >= 0])
+
+    for c in range(n_grown):
+        if types[c] != 1:
+            continue
+        piece, nbig = big_pieces()
+        if nbig < 2:
+            break
+        nodes = np.flatnonzero(segid == c)
+        if touched(nodes, piece).size < 2:
+            continue
+        order = nodes[np.argsort(site[nodes], kind="stable")]  # free end first
+        step = max(1, int(round(step_fraction * nodes.size)))
+        # nodes with a free grid neighbour
+        has_free = np.zeros(segid.size, bool)
+        np.logical_or.at(has_free, rows, segid[ind] < 0)
+        k_cut = None
+        first = int(np.ceil((1 - max_fraction) * nodes.size))
+        for a in range(first - first % step, nodes.size, step):
+            if a >= first and np.mean(has_free[order[a : a + step]]) >= touch_fraction:
+                k_cut = a
+                break
+        if k_cut is None:
+            # give back from the attached end until the chain touches one free piece
+            for k in range(nodes.size - step, first - 1, -step):
+                segid[order[k:]] = -1
+                if touched(order[:k], big_pieces()[0]).size < 2:
+                    k_cut = k
+                    break
+            segid[order] = c
+        if k_cut is None:
+            continue
+        segid[order[k_cut:]] = -1
+        site[order[k_cut:]] = np.nan
+        trimmed.append((c, int(nodes.size - k_cut)))
+    return trimmed

@@ -384,3 +384,38 @@ def test_real_carve_of_a_synth_render(pose, subject):
     assert len(table) == 6 and sorted(t[0] for t in table) == [1, 2, 3, 4, 5, 6], table
     for part, purity in table:
         assert purity >= (0.93 if part in LIMBS else TRUNK_PURITY_FLOOR), table
+
+
+def test_chain_cutting_the_trunk_in_two_is_trimmed():
+    # departure K: the standard suite's a_pose for random_subject(4) (seed and heading of its case, ring of 8
+    # cameras at 640x480, 2 cm carve): the right leg's chain grows on up the side of the trunk (1:0.51 of 2691
+    # voxels) and the trunk left over falls into two pieces (7 segments); cut where the chain starts to run
+    # along the free nodes, the leg is one pure chain and the trunk one segment
+    synth = pytest.importorskip("synth", reason="needs synth (renders with pyrender on OSMesa)")
+    carve = pytest.importorskip("carve", reason="needs carve.carve_frame")
+    seed, heading = 1435281743, -143.9  # evaluation.load_suite("standard"), case clean-a_pose-s4
+    rig = synth.ring_rig(n_cameras=8, width=640, height=480)
+    cap = synth.synthesize(pose="a_pose", subject=4, rig=rig, frames=1, noise=None, seed=seed,
+                           heading_deg=heading)
+    frame = cap.frame(0)
+    res = carve.carve_frame(rig, frame.silhouettes, carve.CarveParams(voxel_size_m=0.02))
+    assert res.ok, res.message
+    body = synth.body_from_truth(frame.truth)
+
+    def table(params):
+        seg = segment_grid(res.grid, params)
+        assert seg.ok, seg.message
+        lab = body.label_points(seg.points_world)
+        out = []
+        for s in seg.segments:
+            c = np.bincount(lab[s.nodes], minlength=7)
+            out.append((int(np.argmax(c)), c.max() / c.sum()))
+        return seg, out
+
+    _, before = table(SegmentParams(trim_splitting_chains=False))
+    assert len(before) == 7, before  # the failure this departure addresses
+    seg, after = table(SegmentParams(trim_splitting_chains=True))
+    assert len(after) == 6 and sorted(t[0] for t in after) == [1, 2, 3, 4, 5, 6], after
+    for part, purity in after:
+        assert purity >= (0.95 if part in LIMBS else 0.85), after
+    assert len(seg.info["trimmed_chains"]) == 1
