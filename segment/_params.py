@@ -66,6 +66,10 @@ class SegmentParams:
     """N0: nodes in the starting cluster, also the minimum size of a segment."""
     n0_fraction: float = 0.004
     """N0 is at least this fraction of the nodes (so it scales with voxel size)."""
+    n0_max_fraction: float = 0.015
+    """... and ``n0`` (the floor) is lowered to this fraction of the nodes where that is smaller: a small body
+    (a child carved at 2 cm, 1500 voxels) has arms of 45-60 voxels, which a 40-node start cluster nearly
+    fills, and they are never grown (departure L; 0: off)."""
     step_fraction: float = 0.5
     """Nodes added per propagation step, as a fraction of N0."""
     window_factor: float = 2.0

@@ -285,7 +285,8 @@ def grow_chains(
     p = params
     n = Z.shape[0]
     n_ref = n if n_ref is None else int(n_ref)  # node count the size thresholds refer to
-    n0 = max(p.n0, int(round(p.n0_fraction * n_ref)))
+    n0_floor = p.n0 if p.n0_max_fraction <= 0 else min(p.n0, max(3, int(round(p.n0_max_fraction * n_ref))))
+    n0 = max(n0_floor, int(round(p.n0_fraction * n_ref)))
     free = np.ones(n, bool)
     tried = np.zeros(n, bool)
     chains: list[GrownChain] = []

@@ -419,3 +419,48 @@ def test_chain_cutting_the_trunk_in_two_is_trimmed():
     for part, purity in after:
         assert purity >= (0.95 if part in LIMBS else 0.85), after
     assert len(seg.info["trimmed_chains"]) == 1
+
+
+def _suite_carve(pose, subject, seed, heading):
+    """Render and carve a standard-suite case (ring of 8 cameras at 640x480, 2 cm), spurs pruned as the
+    pipeline does (voxels with < 6 of 26 neighbours, repeatedly); returns the grid and the truth body."""
+    synth = pytest.importorskip("synth", reason="needs synth (renders with pyrender on OSMesa)")
+    carve = pytest.importorskip("carve", reason="needs carve.carve_frame")
+    from scipy import ndimage
+
+    rig = synth.ring_rig(n_cameras=8, width=640, height=480)
+    cap = synth.synthesize(pose=pose, subject=subject, rig=rig, frames=1, noise=None, seed=seed,
+                           heading_deg=heading)
+    frame = cap.frame(0)
+    res = carve.carve_frame(rig, frame.silhouettes, carve.CarveParams(voxel_size_m=0.02))
+    assert res.ok, res.message
+    occ = res.grid.occupancy.copy()
+    k = np.ones((3, 3, 3), np.int16)
+    k[1, 1, 1] = 0
+    for _ in range(10):
+        drop = occ & (ndimage.convolve(occ.astype(np.int16), k, mode="constant") < 6)
+        if not drop.any():
+            break
+        occ &= ~drop
+    return VoxelGrid(res.grid.origin_m, res.grid.voxel_size_m, occ), synth.body_from_truth(frame.truth)
+
+
+def test_small_body_grows_its_thin_arms():
+    # departure L: the standard suite's reach_up for subject 3 (a 1.07 m child, ~1570 voxels at 2 cm; seed and
+    # heading of case clean-reach_up-s3): an arm has 47 voxels, which a 40-node start cluster nearly fills, so
+    # it was never grown (5 segments); with N0 at most 1.5 % of the nodes (24) it is a chain of its own
+    grid, body = _suite_carve("reach_up", 3, 1136305002, 112.57)
+
+    def table(params):
+        seg = segment_grid(grid, params)
+        assert seg.ok, seg.message
+        lab = body.label_points(seg.points_world)
+        return [(int(np.argmax(c)), c.max() / c.sum())
+                for c in (np.bincount(lab[s.nodes], minlength=7) for s in seg.segments)]
+
+    before = table(SegmentParams(n0_max_fraction=0.0))
+    assert len(before) == 5, before  # the failure this departure addresses
+    after = table(SegmentParams())
+    assert len(after) == 6 and sorted(t[0] for t in after) == [1, 2, 3, 4, 5, 6], after
+    for part, purity in after:
+        assert purity >= (0.9 if part in LIMBS else 0.8), after
