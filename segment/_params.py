@@ -173,11 +173,12 @@ class SegmentParams:
     stopped at a sharp bend, such as a running leg's knee; departure I)."""
     merge_end_fraction: float = 0.15
     """... a chain's end zone is this fraction of its nodes at each end (by site value)."""
-    trim_splitting_chains: bool = False
+    trim_splitting_chains: bool = True
     """Cut back a grown Type 1 chain that divides the nodes left after growing (the trunk) into two or more
     pieces larger than a segment (a heavy subject's leg chain grown on up the side of the trunk; departure K).
-    Off by default: on the standard suite's 80 clean cases 35 -> 42 register correctly and none gets worse,
-    but the quick suite's walk falls below its regression floor (label accuracy 0.789 -> 0.666, see docs)."""
+    On the standard suite's 80 clean cases 35 -> 42 register correctly and none gets worse; the quick suite's
+    walk falls 0.789 -> 0.666 (its head chain is cut back right, but register does worse without it; see
+    docs)."""
     trim_max_fraction: float = 0.6
     """... the cut is searched only among this fraction of the chain's nodes nearest its attached end."""
     trim_step_fraction: float = 0.05

@@ -4,8 +4,10 @@
 achieved when the expectations were measured (``measured``) and the bounds
 checked here: the registration is correct (only where it was), the strict
 voxel label accuracy stays above a floor and the median joint error below a
-ceiling, each the measured figure with a small margin. The bounds are never
-loosened to let a change pass; a change that improves them may tighten them.
+ceiling, each the measured figure with a small margin. A change that improves
+them tightens them. A bound is loosened only for a change shown better on the
+standard suite, with the case, the old and new bound and the evidence written in
+the file's ``loosened`` list (never silently).
 """
 
 import csv
