@@ -380,15 +380,10 @@ def local_thin_mask(node_index: np.ndarray, radius_nodes: float) -> np.ndarray:
     """
     from scipy import ndimage
 
-    idx = np.asarray(node_index, dtype=np.int64)
-    pad = int(np.ceil(radius_nodes)) + 2
-    lo = idx.min(axis=0) - pad
-    occ = np.zeros(tuple(idx.max(axis=0) - lo + pad + 1), bool)
-    rel = tuple((idx - lo).T)
-    occ[rel] = True
+    occ, rel = _occupancy(node_index, int(np.ceil(radius_nodes)) + 2)
     core = ndimage.distance_transform_edt(occ) >= radius_nodes  # centres of balls inside the nodes
     if not core.any():
-        return np.ones(idx.shape[0], bool)
+        return np.ones(len(rel[0]), bool)
     covered = ndimage.distance_transform_edt(~core) <= radius_nodes
     return ~covered[rel]
 
@@ -413,12 +408,18 @@ def _node_depth(node_index: np.ndarray) -> np.ndarray:
     """(n,) Euclidean distance (node spacings) of each node to the nearest cell outside the node set (1 at the surface)."""
     from scipy import ndimage
 
+    occ, rel = _occupancy(node_index, 1)
+    return ndimage.distance_transform_edt(occ)[rel]
+
+
+def _occupancy(node_index: np.ndarray, pad: int):
+    """(occupancy grid (bool) with ``pad`` empty cells on every side, the nodes' grid positions in it)."""
     idx = np.asarray(node_index, dtype=np.int64)
-    lo = idx.min(axis=0) - 1
-    occ = np.zeros(tuple(idx.max(axis=0) - lo + 2), bool)
+    lo = idx.min(axis=0) - pad
+    occ = np.zeros(tuple(idx.max(axis=0) - lo + pad + 1), bool)
     rel = tuple((idx - lo).T)
     occ[rel] = True
-    return ndimage.distance_transform_edt(occ)[rel]
+    return occ, rel
 
 
 def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: int, record: list,
