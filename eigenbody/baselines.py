@@ -255,7 +255,8 @@ def segment_baseline(method: str, segmentation, params: BaselineParams | None = 
         if segmentation.info.get("contact_edges", 0):
             # the method re-embedded a graph with its contact edges cut; the baseline stays
             # k-means of the paper's eigenmap, of the whole neighbourhood graph
-            W = segment.build_graph(segmentation.node_index, sp_.connectivity, sp_.weights)
+            W = segment.build_graph(segmentation.node_index, sp_.connectivity, sp_.weights,
+                                    _spacing(segmentation.node_index, segmentation.points_world))
             Y = segment.laplacian_eigenmap(W, Y.shape[1], sp_)[0]
         seg_id, t = kmeans_partition(Y, p)
     elif method == "geodesic":
