@@ -1,24 +1,35 @@
 """Benchmark: the segment stage's graph and eigen solve against scipy eigsh and scikit-learn.
 
 Bodies are ``synth`` mannequins (default subject, star pose) voxelised at the
-voxel sizes that give about 20k, 60k and 200k voxels. Per size it prints:
+voxel sizes that give about 20k, 60k and 200k voxels. Every method is held to
+ONE residual measure: the largest ``||L y - lambda y|| / lambda_d`` on the
+unnormalised ``L = D - W`` over the Rayleigh-Ritz pairs of ``L`` in the
+subspace the method returns (``common_residual``; for ours it is exactly the
+acceptance test ``<= residual_tol``). Per size, two targets of that measure:
+``SegmentParams.residual_tol`` (ours at its default) and ``--tight`` (1e-6,
+ours with ``residual_tol`` set to it). Per size and target it prints:
 
 * graph building (``segment.build_graph``, 26-connectivity) in ms;
-* ``segment.laplacian_eigenmap`` (auto: LOBPCG + AMG with a coarse-level start
-  above ``arpack_max_nodes``), its max residual ``||L y - lambda y||`` and the
-  acceptance tolerance ``residual_tol * lambda_d``;
-* scipy ``eigsh`` shift-invert on the same L (the ARPACK path), at ARPACK
-  ``tol`` 1e-3 (loosest that still meets the tolerance; the residual is
-  printed);
-* scikit-learn ``SpectralEmbedding`` (precomputed affinity, ARPACK) on the
-  same adjacency; it solves the normalised Laplacian, so its residual is the
-  one of that problem, printed beside it;
-* the speed-up of ours against both.
+* ``segment.laplacian_eigenmap`` (auto: LOBPCG + AMG, coarse-level start),
+  its time, residual, solver and iterations;
+* scipy ``eigsh`` shift-invert on the same L (``sigma = -1e-3 max D_ii``), and
+  scikit-learn's ``spectral_embedding(norm_laplacian=False)`` (ARPACK, the
+  same L), each at the loosest ARPACK tolerance in ``TOLS`` whose result meets
+  the target (the search reuses one factorisation; the time is a plain call at
+  the tolerance found) and the residual that call reached;
+* scikit-learn ``SpectralEmbedding`` (precomputed affinity, ARPACK), which
+  solves the normalised Laplacian: its tolerance is chosen by the same measure
+  on its own problem (``D^-1/2 L D^-1/2``, vectors ``D^1/2 v``), and the
+  measure on L of its subspace is printed beside it (it is not L's eigenspace,
+  so it stays ~0.2 at any tolerance);
+* the speed-up of ours against each, and the load average (shared machine).
 
-Then the whole segmentation (``segment_nodes``) of bodies at 2 cm voxels, with
-its time split and the purity of each chain against synth's labels.
+One BLAS thread for every method. Then the whole segmentation
+(``segment_nodes``) of bodies at 2 cm voxels, with its time split and the
+purity of each chain against synth's labels.
 
-    python benchmarks/bench_segment.py            # 20k, 60k, 200k and the 2 cm bodies
+    python benchmarks/bench_segment.py            # 20k, 60k, 200k and the 2 cm bodies (~15 min)
+    python benchmarks/bench_segment.py --baseline-max 60000   # no 200k baselines (~2 min)
     python benchmarks/bench_segment.py --quick    # 20k and 60k only, fewer poses
     python benchmarks/bench_segment.py --open-cases [--set contact_edge_ratio=0 merge_broken_chains=False]
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
@@ -27,12 +38,15 @@ its time split and the purity of each chain against synth's labels.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as sla
+from scipy.sparse.csgraph import connected_components
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
@@ -40,7 +54,6 @@ import synth
 from segment import (
     SegmentParams,
     build_graph,
-    eigen_residuals,
     laplacian,
     laplacian_eigenmap,
     segment_nodes,
@@ -63,45 +76,186 @@ def timed(fn, *a, **kw):
     return out, time.perf_counter() - t
 
 
-def bench_size(target: int, baselines: bool, d: int):
+TOLS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 0.0)  # ARPACK tol, loosest first (0: machine precision)
+
+
+def common_residual(L, V: np.ndarray, null: np.ndarray, d: int) -> float:
+    """The one residual measure of every method: max_j ||L y_j - lambda_j y_j|| / lambda_d.
+
+    ``(y_j, lambda_j)`` are the Rayleigh-Ritz pairs of ``L`` in ``span(V)``
+    with the unit null vector ``null`` (n,) projected out (and a column
+    that was the null vector dropped), the ``d`` smallest kept; for ours this is exactly the acceptance test of
+    ``laplacian_eigenmap`` (``residual_tol`` is this number's bound).
+    """
+    V = V - np.outer(null, null @ V)
+    norms = np.linalg.norm(V, axis=0)
+    V = V[:, norms > 1e-6 * norms.max()]  # a returned null vector leaves only rounding noise: drop it
+    Q, _ = np.linalg.qr(V)
+    H = Q.T @ (L @ Q)
+    lam, U = np.linalg.eigh(0.5 * (H + H.T))
+    lam, Y = lam[:d], Q @ U[:, :d]
+    return float(np.linalg.norm(L @ Y - Y * lam, axis=0).max() / lam[-1])
+
+
+class _SharedShiftInvert:
+    """``eigsh`` that factorises ``A - sigma I`` once and reuses it on later calls.
+
+    For the tolerance search only (the same ARPACK iterations as a plain
+    ``eigsh``, without repeating a 2-minute ``splu`` per tolerance); every
+    time reported comes from a plain call afterwards.
+    """
+
+    def __init__(self):
+        self.lu = None
+
+    def __call__(self, A, k=6, sigma=None, **kw):
+        if self.lu is None:
+            self.lu = sla.splu(sp.csc_matrix(A - sigma * sp.identity(A.shape[0], format="csr")))
+        op = sla.LinearOperator(A.shape, matvec=self.lu.solve, dtype=np.float64)
+        return sla.eigsh(A, k=k, sigma=sigma, OPinv=op, **kw)
+
+
+@contextlib.contextmanager
+def _sklearn_eigsh(fn):
+    """Route scikit-learn's ARPACK call (``sklearn.manifold._spectral_embedding.eigsh``) to ``fn``."""
+    import sklearn.manifold._spectral_embedding as skse
+
+    old, skse.eigsh = skse.eigsh, fn
+    try:
+        yield
+    finally:
+        skse.eigsh = old
+
+
+def _loosest(name, solve, residual, targets, patch=None, extra=None):
+    """Per target, the loosest tol in TOLS whose result meets it, then a plain timed run at that tol.
+
+    ``solve(tol, eigsh)`` returns vectors; ``residual(vectors)`` the measure.
+    Returns {target: (tol, seconds, residual, met, extra(vectors) or None)};
+    when no tol meets a target, the run at tol 0 is reported with ``met``
+    False. Prints the residual each tol reached.
+    """
+    shared = _SharedShiftInvert()
+    chosen, seen = {}, {}
+    with patch(shared) if patch else contextlib.nullcontext():
+        for tol in TOLS:
+            seen[tol] = residual(solve(tol, shared))
+            for t in targets:
+                if t not in chosen and seen[tol] <= t:
+                    chosen[t] = tol
+            if len(chosen) == len(targets):
+                break
+    shared.lu = None
+    print(f"    {name:>17} search: " + ", ".join(f"tol {k:.0e} -> {v:.1e}" for k, v in seen.items()), flush=True)
+    out, runs = {}, {}
+    for t in targets:
+        tol = chosen.get(t, 0.0)
+        if tol not in runs:
+            V, s = timed(solve, tol, sla.eigsh)
+            runs[tol] = (s, residual(V), extra(V) if extra else None)
+            print(f"    {name:>17} timed:  tol {tol:.0e} {s:7.2f} s, residual {runs[tol][1]:.1e}"
+                  + (f" (on L {runs[tol][2]:.1e})" if extra else ""), flush=True)
+        s, r, x = runs[tol]
+        out[t] = (tol, s, r, r <= t, x)
+    return out
+
+
+def bench_size(target: int, baselines: bool, d: int, tight: float):
+    """Graph, ours and the baselines at ``residual_tol`` and at ``tight`` (both relative to lambda_d)."""
     vs = 0.02 * (VOXELS_AT_2CM / target) ** (1 / 3)
     idx, _, _ = body_nodes("star", vs)
-    n = idx.shape[0]
     W, t_graph = timed(build_graph, idx, 26)
-    p = SegmentParams(n_dims=d)
-    (Y, lam, info), t_ours = timed(laplacian_eigenmap, W, d, p)
-    L = laplacian(W)
-    row = {"n": n, "voxel_m": vs, "graph_s": t_graph, "ours_s": t_ours, "ours_res": float(info["residuals"].max()),
-           "tol_abs": float(info["tol_abs"]), "solver": info["solver"], "iters": info.get("iterations")}
-    if baselines:
-        with blas_threads(p):  # the same BLAS threads as ours
-            row.update(_baselines(W, L, d, p))
-    return row
-
-
-def _baselines(W, L, d, p):
+    nc, lab = connected_components(W, directed=False)
+    if nc > 1:  # the baselines need one component (one null vector); keep the largest
+        idx = idx[lab == np.argmax(np.bincount(lab))]
+        W = build_graph(idx, 26)
     n = W.shape[0]
-    row = {}
-    if True:
-        sigma = -1e-3 * float(L.diagonal().max())
-        (vals, vecs), t_arp = timed(sla.eigsh, L, k=d + 1, sigma=sigma, which="LM", tol=1e-3,
-                                    v0=np.random.default_rng(0).standard_normal(n))
-        order = np.argsort(vals)[1:]
-        res = eigen_residuals(L, vecs[:, order], vals[order])
-        row.update(eigsh_s=t_arp, eigsh_res=float(res.max()))
-        from sklearn.manifold import SpectralEmbedding
-
-        se = SpectralEmbedding(n_components=d, affinity="precomputed", eigen_solver="arpack", random_state=0)
-        emb, t_sk = timed(se.fit_transform, W)
-        deg = np.asarray(W.sum(axis=1)).ravel()
-        dh = 1 / np.sqrt(deg)
-        Lsym = (laplacian(W).multiply(dh[:, None]).multiply(dh[None, :])).tocsr()
-        V = emb * np.sqrt(deg)[:, None]  # undo sklearn's D^-1/2 scaling
-        V /= np.linalg.norm(V, axis=0)
-        mu = np.sum(V * (Lsym @ V), axis=0)
-        row.update(sklearn_s=t_sk, sklearn_res=float(np.linalg.norm(Lsym @ V - V * mu, axis=0).max()),
-                   sklearn_tol=float(p.residual_tol * mu.max()))
+    L = laplacian(W)
+    null = np.full(n, 1 / np.sqrt(n))
+    loose = SegmentParams().residual_tol
+    targets = (loose, tight)
+    row = {"n": n, "voxel_m": vs, "graph_s": t_graph, "load": os.getloadavg()[0], "targets": targets, "ours": {}}
+    for t in targets:
+        p = SegmentParams(n_dims=d, residual_tol=t, lobpcg_maxiter=max(SegmentParams().lobpcg_maxiter, 1000)
+                          if t < loose else SegmentParams().lobpcg_maxiter)
+        (Y, lam, info), s = timed(laplacian_eigenmap, W, d, p)
+        row["ours"][t] = (s, common_residual(L, Y, null, d), info["solver"], info["iterations"], info["converged"])
+    if baselines:
+        with blas_threads(SegmentParams()):  # the same BLAS threads as ours
+            row.update(_baselines(W, L, null, d, targets))
     return row
+
+
+def _baselines(W, L, null, d, targets):
+    from sklearn.manifold import SpectralEmbedding, spectral_embedding
+
+    n = W.shape[0]
+    sigma = -1e-3 * float(L.diagonal().max())  # the shift of our own ARPACK path
+    v0 = np.random.default_rng(0).standard_normal(n)
+
+    def eig(tol, eigsh):
+        vals, vecs = eigsh(L, k=d + 1, sigma=sigma, which="LM", tol=tol, v0=v0)
+        return vecs
+
+    def on_l(V):
+        return common_residual(L, V, null, d)
+
+    def sk_l(tol, eigsh):  # scikit-learn's own function on the unnormalised L (the same problem as ours)
+        return spectral_embedding(W, n_components=d, eigen_solver="arpack", eigen_tol=tol, norm_laplacian=False,
+                                  random_state=0)
+
+    def sk_se(tol, eigsh):  # the SpectralEmbedding class: normalised Laplacian, vectors D^-1/2 x
+        se = SpectralEmbedding(n_components=d, affinity="precomputed", eigen_solver="arpack", eigen_tol=tol,
+                               random_state=0)
+        return se.fit_transform(W)
+
+    deg = np.asarray(W.sum(axis=1)).ravel()
+    dh = 1 / np.sqrt(deg)
+    Lsym = (L.multiply(dh[:, None]).multiply(dh[None, :])).tocsr()
+    null_sym = np.sqrt(deg) / np.linalg.norm(np.sqrt(deg))
+
+    def on_lsym(V):  # the same measure on scikit-learn's own problem (x = D^1/2 v)
+        return common_residual(Lsym, V * np.sqrt(deg)[:, None], null_sym, d)
+
+    # SpectralEmbedding's vectors as eigenvectors of L (extra): Rayleigh-Ritz of L in their span
+    return {"eigsh": _loosest("eigsh", eig, on_l, targets),
+            "sk_l": _loosest("sklearn L", sk_l, on_l, targets, _sklearn_eigsh),
+            "sk_se": _loosest("SpectralEmbedding", sk_se, on_lsym, targets, _sklearn_eigsh, extra=on_l)}
+
+
+def _warm_up(d: int) -> None:
+    """Import and run every method once on a small body, so no timed run pays for imports."""
+    from sklearn.manifold import SpectralEmbedding
+
+    idx, _, _ = body_nodes("star", 0.04)
+    W = build_graph(idx, 26)
+    laplacian_eigenmap(W, d, SegmentParams(n_dims=d, solver="lobpcg"))
+    SpectralEmbedding(n_components=d, affinity="precomputed", eigen_solver="arpack", random_state=0).fit_transform(W)
+
+
+def _speed_table(rows) -> None:
+    """The eigen-solve table, markdown (as pasted into docs/segment.md)."""
+    print("\n| voxels | graph ms | target | ours s (solver, iters) | ours residual | eigsh s (tol) | eigsh residual"
+          " | sklearn L s (eigen_tol) | sklearn L residual | SpectralEmbedding s (eigen_tol) | its residual / on L"
+          " | x eigsh | x sklearn L | x SpectralEmbedding | load |")
+    print("|" + "---|" * 15)
+
+    def cell(b, t):
+        tol, s, r, met, _ = b[t]
+        return f"{s:.2f} ({tol:.0e})", f"{r:.1e}" + ("" if met else " (missed)")
+
+    for r in rows:
+        for t in r["targets"]:
+            s, res, solver, it, ok = r["ours"][t]
+            line = (f"| {r['n']} | {1e3 * r['graph_s']:.0f} | {t:.0e} | {s:.2f} ({solver}, {it}) | {res:.1e}"
+                    + ("" if ok else " (missed)"))
+            if "eigsh" in r:
+                e, k, q = (cell(r[key], t) for key in ("eigsh", "sk_l", "sk_se"))
+                line += (f" | {e[0]} | {e[1]} | {k[0]} | {k[1]} | {q[0]} | {q[1]} / {r['sk_se'][t][4]:.1e}"
+                         + "".join(f" | {r[key][t][1] / s:.1f}" for key in ("eigsh", "sk_l", "sk_se")) + " |")
+            else:
+                line += " |" + " - |" * 9
+            print(line + f" {r['load']:.2f} |", flush=True)
 
 
 def bench_bodies(poses, repeats: int):
@@ -277,6 +431,10 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="20k and 60k voxels, three poses")
     ap.add_argument("--sizes", type=int, nargs="*", default=None, help="target voxel counts")
     ap.add_argument("--no-baselines", action="store_true", help="skip scipy eigsh and scikit-learn")
+    ap.add_argument("--baseline-max", type=int, default=None, metavar="VOXELS",
+                    help="run the baselines only at target sizes up to this (e.g. 60000 skips the ~10-minute 200k ones)")
+    ap.add_argument("--tight", type=float, default=1e-6,
+                    help="the second target residual (relative to lambda_d), one the baselines reach")
     ap.add_argument("--repeats", type=int, default=2, help="repeats of the whole segmentation (best kept)")
     ap.add_argument("--dims", type=int, default=SegmentParams().n_dims)
     ap.add_argument("--figures", metavar="DIR", help="write the docs/segment.md pictures and the before/after table")
@@ -299,17 +457,21 @@ def main(argv=None) -> int:
         figures(args.figures)
         return 0
     sizes = args.sizes if args.sizes is not None else ([20000, 60000] if args.quick else [20000, 60000, 200000])
-    print(f"segment benchmark: d = {args.dims}, 26-connectivity, residual_tol = {SegmentParams().residual_tol}")
-    print(f"{'voxels':>8} {'graph ms':>9} {'ours s':>8} {'solver':>7} {'resid':>9} {'tol':>9} "
-          f"{'eigsh s':>8} {'resid':>9} {'sklearn s':>9} {'resid':>9} {'tol':>9} {'x eigsh':>8} {'x sklearn':>9}")
+    print(f"segment benchmark: d = {args.dims}, 26-connectivity, one BLAS thread for every method; targets: "
+          f"residual_tol = {SegmentParams().residual_tol:.0e} (ours' acceptance) and {args.tight:.0e}, both as "
+          "max ||L y - lambda y|| / lambda_d on L = D - W")
+    print(f"load average at start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+    _warm_up(args.dims)
+    rows = []
     for target in sizes:
-        r = bench_size(target, not args.no_baselines, args.dims)
-        line = (f"{r['n']:8d} {1e3 * r['graph_s']:9.1f} {r['ours_s']:8.2f} {r['solver']:>7} {r['ours_res']:9.2e} "
-                f"{r['tol_abs']:9.2e}")
-        if "eigsh_s" in r:
-            line += (f" {r['eigsh_s']:8.2f} {r['eigsh_res']:9.2e} {r['sklearn_s']:9.2f} {r['sklearn_res']:9.2e}"
-                     f" {r['sklearn_tol']:9.2e} {r['eigsh_s'] / r['ours_s']:8.1f} {r['sklearn_s'] / r['ours_s']:9.1f}")
-        print(line, flush=True)
+        base = not args.no_baselines and (args.baseline_max is None or target <= args.baseline_max)
+        print(f"~{target} voxels{'' if base else ' (no baselines)'}:", flush=True)
+        rows.append(bench_size(target, base, args.dims, args.tight))
+        for t, (s, res, solver, it, ok) in rows[-1]["ours"].items():
+            print(f"    {'ours':>17} residual_tol {t:.0e}: {s:7.2f} s, residual {res:.1e} ({solver}, {it} iterations"
+                  f"{'' if ok else ', NOT converged'})", flush=True)
+    _speed_table(rows)
+    print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
     poses = ["t_pose", "star", "hands_on_hips"] if args.quick else [
         "t_pose", "a_pose", "star", "reach_up", "walk", "run", "hands_on_hips", "arms_at_sides", "arms_crossed"]
     print("\nwhole segmentation at 2 cm voxels (best of repeats); purity = majority-label fraction per chain")
