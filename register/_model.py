@@ -91,6 +91,18 @@ class PartSpec:
         Prior on which way the part points in the world: the cosine between
         its proximal-to-distal chord and world up (``RegisterParams.up_world``).
         ``None`` = any direction (the human arms).
+    volume : LogNormalPrior or None
+        Prior on the share of the body's segmented nodes that the part's
+        chain holds (``median_ratio`` is a fraction of all nodes, not of the
+        stature): the human trunk holds about half the body's volume, so a
+        thin blob (folded thighs) or a limb cannot play it, nor the trunk a
+        limb. Weighted by ``RegisterParams.volume_weight``. ``None`` = no prior.
+    align : RisePrior or None
+        Prior on the cosine between the part's proximal-to-distal chord and
+        the root's chord (from its proximal to its distal junction end): the
+        head continues the trunk's line whatever the trunk's pose (bowing,
+        lying), which the world-up prior cannot say. Weighted by
+        ``RegisterParams.align_weight``; not for the root. ``None`` = no prior.
     """
 
     name: str
@@ -102,6 +114,8 @@ class PartSpec:
     mirror: str | None = None
     side: str | None = None
     rise: RisePrior | None = None
+    volume: LogNormalPrior | None = None
+    align: RisePrior | None = None
 
 
 @dataclass(frozen=True)
@@ -297,7 +311,9 @@ def _validate(m: BodyModel) -> None:
     if len(set(ids)) != len(ids) or not all(1 <= i <= 255 for i in ids):
         raise _err(m.name, f"label ids must be unique integers in 1..255, found {ids}")
     for p in m.parts:
-        for what, pr in (("length", p.length), ("thickness", p.thickness)):
+        for what, pr in (("length", p.length), ("thickness", p.thickness), ("volume", p.volume)):
+            if pr is None:
+                continue
             if not (pr.median_ratio > 0 and pr.sigma > 0):
                 raise _err(m.name, f"part {p.name!r}: {what} prior needs median_ratio > 0 and "
                            f"sigma > 0, found {pr}")
@@ -312,6 +328,9 @@ def _validate(m: BodyModel) -> None:
                 raise _err(m.name, f"mirror pair {p.name!r}/{q.name!r} must share a junction")
     if m.parts[0].distal_junction is None:
         raise _err(m.name, "the root part (the first) needs a distal junction")
+    if m.parts[0].align is not None:
+        raise _err(m.name, f"part {m.parts[0].name!r}: the root has no 'align' prior (it is what "
+                   "the other parts align to)")
     have = {m.parts[0].proximal_junction, m.parts[0].distal_junction}
     rest = list(m.parts[1:])
     while rest:
@@ -409,6 +428,8 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 mirror=p.get("mirror"),
                 side=p.get("side"),
                 rise=None if p.get("rise") is None else _rise(p["rise"], where + ".rise"),
+                volume=None if p.get("volume") is None else _prior(p["volume"], where + ".volume"),
+                align=None if p.get("align") is None else _rise(p["align"], where + ".align"),
             ))
         joints = tuple(
             JointSpec(

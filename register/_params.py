@@ -178,6 +178,24 @@ class RegisterParams:
     Without it Eq. 1 cannot tell a body from the same body upside down
     (arms as legs, head as trunk). 0 switches it off (the paper's Eq. 1)."""
 
+    volume_weight: float = 1.0
+    """Weight of the volume-share term (a departure from the paper): each part
+    with a ``volume`` prior in the body model (the human trunk) adds
+    ``volume_weight * log N(z)``, ``z = (log(share) - log(median_ratio)) /
+    sigma``, for the share of the segmentation's nodes its chain holds. The
+    thickness prior sees a chain's median radius only; this sees its mass: a
+    trunk chain holds about half the body, a blob of folded thighs or a limb
+    a tenth. 0 switches it off."""
+
+    align_weight: float = 1.0
+    """Weight of the alignment term (a departure from the paper): each part with
+    an ``align`` prior in the body model (the human head) adds ``align_weight *
+    log N(cos; mean, sigma)`` for the cosine between its proximal-to-distal
+    chord and the root's chord (proximal to distal junction end). The head
+    continues the trunk's line in any pose; clasped hands in front of the
+    chest, which the world-up prior takes for a head, stick out of it. 0
+    switches it off."""
+
     stature_volume_sigma: float = 0.08
     """Stature from the body's volume (a departure from the paper): the priors
     predict a volume ``S**3 * sum_i 2 pi t_i**2 l_i`` (each part a solid

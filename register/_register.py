@@ -121,12 +121,43 @@ class _Scorer:
         # end 0 to end 1, as a cosine with world +z
         self.rise = {p.name: p.rise for p in model.parts if p.rise is not None}
         self.chord_up = []
+        self.chord_vec = []
         for c in chains:
             a = seg.segments[c.ends[0].segment_id].ends_world[c.ends[0].end]
             b = seg.segments[c.ends[1].segment_id].ends_world[c.ends[1].end]
             d = np.asarray(b, float) - np.asarray(a, float)
             n = float(np.linalg.norm(d))
-            self.chord_up.append(float(d[2]) / n if n > 1e-9 and np.isfinite(n) else 0.0)
+            ok = n > 1e-9 and np.isfinite(n)
+            self.chord_up.append(float(d[2]) / n if ok else 0.0)
+            self.chord_vec.append(d / n if ok else np.zeros(3))
+        # volume share of each chain (its nodes over all nodes) and the parts' priors on it
+        self.vol = {p.name: (math.log(p.volume.median_ratio), p.volume.sigma) for p in model.parts
+                    if p.volume is not None}
+        n_nodes = max(int(seg.n_nodes), 1)
+        seg_nodes = [len(np.asarray(s.nodes)) for s in seg.segments]
+        self.log_share = [math.log(max(sum(seg_nodes[sg] for sg in c.segment_ids), 1) / n_nodes)
+                          for c in chains]
+        self.align = {p.name: p.align for p in model.parts[1:] if p.align is not None}
+
+    def volume(self, name: str, ck: int) -> float:
+        """log of the volume-share prior of chain ``ck`` as part ``name`` (0 without one)."""
+        v = self.vol.get(name)
+        if v is None or self.params.volume_weight == 0:
+            return 0.0
+        z = (self.log_share[ck] - v[0]) / v[1]
+        return -0.5 * self.params.volume_weight * z * z
+
+    def aligned(self, name: str, ck: int, o: int, rck: int, ro: int) -> float:
+        """log of the alignment prior of chain ``ck`` (proximal end ``o``) as part ``name``,
+        the root being chain ``rck`` with proximal end ``ro`` (0 without a prior)."""
+        a = self.align.get(name)
+        if a is None or self.params.align_weight == 0:
+            return 0.0
+        c = float(self.chord_vec[ck] @ self.chord_vec[rck])
+        if (o == 1) != (ro == 1):
+            c = -c
+        z = (c - a.mean) / a.sigma
+        return -0.5 * self.params.align_weight * z * z
 
     def upright(self, name: str, ck: int, o: int) -> float:
         """log of the world-up prior of chain ``ck`` as part ``name``, proximal end ``o``."""
@@ -167,6 +198,7 @@ class _Scorer:
         internal: set[tuple[int, int]] = set()
         used: set[int] = set()
         part_terms = {}
+        root = assigned.get(self.model.root.name)
         for name, (ck, o) in assigned.items():
             spec = self.parts[name]
             lm, ls, tm, ts = prior[name]
@@ -174,7 +206,9 @@ class _Scorer:
             zt = (self.log_thick[ck] - log_s - tm) / ts
             lp = -0.5 * (zl * zl + zt * zt)
             lu = self.upright(name, ck, o)
-            logp += lp + lu + self.log_join[ck]
+            lv = self.volume(name, ck)
+            la = self.aligned(name, ck, o, *root) if root is not None and name in self.align else 0.0
+            logp += lp + lu + lv + la + self.log_join[ck]
             ends = self.chain_ends[ck]
             junction_of[ends[o]] = spec.proximal_junction
             junction_of[ends[1 - o]] = spec.distal_junction
@@ -191,7 +225,8 @@ class _Scorer:
                     "chain": ck, "orientation": o,
                     "length_m": c.length_m, "thickness_m": c.thickness_m,
                     "z_length": zl, "z_thickness": zt, "p": math.exp(lp),
-                    "p_upright": math.exp(lu),
+                    "p_upright": math.exp(lu), "p_volume": math.exp(lv),
+                    "volume_share": math.exp(self.log_share[ck]), "p_align": math.exp(la),
                 }
         for pa in attach.values():
             logp += math.log(max(pa, 1e-300))
@@ -361,7 +396,8 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
                         if pc > found.get((ck, o), 0.0):
                             found[(ck, o)] = pc
         got = sorted(((math.log(max(pa, 1e-300)) + scorer.log_join[ck] + part_term(name, ck)
-                       + scorer.upright(name, ck, o), ck, o, pa) for (ck, o), pa in found.items()),
+                       + scorer.upright(name, ck, o) + scorer.volume(name, ck), ck, o, pa)
+                      for (ck, o), pa in found.items()),
                      key=lambda op: (-op[0], op[1], op[2]))
         opt_cache[key] = got
         return got
@@ -472,6 +508,8 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
             if used & masks[ck]:
                 continue
             contact, new_ends = contact_cost(ck, o, spec)
+            if i > 0 and name in scorer.align:  # exact once the root is assigned (it is first)
+                contact += scorer.aligned(name, ck, o, *assigned[order[0]])
             assigned[name] = (ck, o)
             if i > 0:
                 attach[name] = pa

@@ -74,13 +74,15 @@ def format_report(registration: Registration, max_candidates: int | None = None)
     lines.append(f"best candidate: P = {b.probability:.4g} (unnormalised log10 P = "
                  f"{b.terms.get('log10_p', float('nan')):.2f})")
     lines.append(f"  {'part':<16} {'segments':<10} {'length m':>9} {'z':>6} {'thick m':>8} {'z':>6} "
-                 f"{'P[b=s]':>8} {'attach':>7}")
+                 f"{'P[b=s]':>8} {'attach':>7} {'upright':>7} {'share':>6} {'volume':>7} {'align':>7}")
     for name, t in b.terms.get("parts", {}).items():
         segs = "+".join(str(s) for s in t["segments"])
         att = b.terms.get("attach", {}).get(name)
         lines.append(f"  {name:<16} {segs:<10} {t['length_m']:9.3f} {t['z_length']:6.2f} "
                      f"{t['thickness_m']:8.4f} {t['z_thickness']:6.2f} {t['p']:8.3g} "
-                     f"{'-' if att is None else f'{att:.3g}':>7}")
+                     f"{'-' if att is None else f'{att:.3g}':>7} {t.get('p_upright', 1.0):7.3g} "
+                     f"{t.get('volume_share', float('nan')):6.3f} {t.get('p_volume', 1.0):7.3g} "
+                     f"{t.get('p_align', 1.0):7.3g}")
     for k in ("merges", "contacts", "leftover", "missing"):
         v = b.terms.get(k)
         if v:

@@ -40,10 +40,12 @@ def test_toml_and_json_give_the_same_model(tmp_path):
         lines.append(f"label_id = {p['label_id']}")
         if p.get("distal_junction"):
             lines.append(f'distal_junction = "{p["distal_junction"]}"')
-        for k in ("length", "thickness"):
-            lines.append(f"{k} = {{ median_ratio = {p[k]['median_ratio']}, sigma = {p[k]['sigma']} }}")
-        if p.get("rise"):
-            lines.append(f"rise = {{ mean = {p['rise']['mean']}, sigma = {p['rise']['sigma']} }}")
+        for k in ("length", "thickness", "volume"):
+            if p.get(k):
+                lines.append(f"{k} = {{ median_ratio = {p[k]['median_ratio']}, sigma = {p[k]['sigma']} }}")
+        for k in ("rise", "align"):
+            if p.get(k):
+                lines.append(f"{k} = {{ mean = {p[k]['mean']}, sigma = {p[k]['sigma']} }}")
     path = tmp_path / "h.toml"
     path.write_text("\n".join(lines) + "\n")
     m = register.load_body_model(path)
