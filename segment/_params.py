@@ -188,6 +188,39 @@ class SegmentParams:
     trim_touch_fraction: float = 0.3
     """... that fraction (without such a step: nodes given back from the attached end until the chain
     touches one free piece)."""
+    extend_chains: bool = True
+    """Continue a grown Type 1 chain past its attached end along its own 3-D axis, through free nodes no
+    thicker than its tube (a hanging arm whose chain, grown from the hand, stopped where the upper arm begins
+    to lie against the trunk: walk, run; departure M). Layer by layer (grid hops) from the chain's attached end
+    zone, a free neighbour of the front joins when it is thin at ``extend_thin_factor`` x the chain's end radius
+    and lies within ``extend_tube_factor`` x that radius of the axis, which is re-estimated from the nodes
+    nearest the front."""
+    extend_radius_percentile: float = 90.0
+    """... the chain's end radius: this percentile of its end zone's body depth (node spacings; the end zone is
+    ``merge_end_fraction`` of its nodes at its attached end)."""
+    extend_max_radius_fraction: float = 0.35
+    """... only chains whose end radius is at most this fraction of the body's largest inscribed radius (the
+    trunk's half-thickness) are continued: arms (0.27-0.33 of it in walk and run), not legs (0.4-0.6, whose
+    continuation runs up an arm hanging against the thigh)."""
+    extend_thin_factor: float = 2.0
+    """... a candidate must be thin: not covered by any ball of this multiple of the end radius that fits
+    inside the body (the trunk beside the arm is covered by larger balls)."""
+    extend_max_thin_fraction: float = 0.7
+    """... that ball's radius is at most this fraction of the body's largest inscribed radius (a leg is nearly
+    as thick as the trunk: a larger ball fits nowhere, and everything would be thin)."""
+    extend_tube_factor: float = 1.2
+    """... a candidate's largest distance from the axis, as a multiple of the end radius."""
+    extend_min_layer_fraction: float = 0.35
+    """... the extension stops at the first layer holding fewer nodes than this fraction of the median of its
+    first three layers (the tube has ended; what is left is a strip of surface)."""
+    extend_max_turn_deg: float = 30.0
+    """... and where its axis has turned by more than this angle from the chain's end direction (a leg's
+    extension turning up a hanging arm that touches the thigh)."""
+    extend_min_length: float = 3.0
+    """... an extension shorter than this many end radii along the axis is given back (a junction's stub,
+    not a limb lying against the trunk)."""
+    extend_max_length: float = 20.0
+    """... at most this many end radii along the axis."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3

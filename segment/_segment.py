@@ -229,12 +229,17 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         info["trimmed_chains"] = _trim_splitting_chains(
             W, segid, site, types, n_grown, max(p.n0, p.min_segment_fraction * n), p.trim_max_fraction,
             p.trim_step_fraction, p.trim_touch_fraction)
+    depth = None
+    if p.extend_chains:
+        depth = _node_depth(idx)
+        info["extended_chains"] = _extend_chains(idx, W, segid, site, types, n_grown, depth, p,
+                                                 p.merge_end_fraction)
     n_thin = 0
     radii: list = []
     if p.thin_part_radius_m > 0 or p.thin_part_radius_fraction > 0:
         thin_info: list = []
         info["thin_parts"] = thin_info
-        depth = _node_depth(idx)
+        depth = _node_depth(idx) if depth is None else depth
         if p.thin_part_radius_m > 0:
             radii = [p.thin_part_radius_m / spacing]
         else:
@@ -919,3 +924,100 @@ def _trim_splitting_chains(W, segid, site, types, n_grown, min_size, max_fractio
         site[order[k_cut:]] = np.nan
         trimmed.append((c, int(nodes.size - k_cut)))
     return trimmed
+
+
+def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams, frac) -> list:
+    """Continue grown Type 1 chains past their attached end through free nodes as thin as their tube (departure M).
+
+    A chain grown from a hanging arm's hand stops where the upper arm begins to
+    lie against the trunk: the contact joins the arm to the trunk in the
+    eigenmap, but in the body the upper arm is still a tube of the forearm's
+    radius, thinner than the trunk beside it. From the chain's attached end zone
+    (``frac`` of its nodes by site value), free grid neighbours are taken layer
+    by layer while they are thin at ``extend_thin_factor`` x the end radius (the
+    90th percentile of the end zone's body depth) and lie within
+    ``extend_tube_factor`` x that radius of the chain's 3-D axis, re-estimated
+    each layer from the nodes nearest the front. It stops when no such node is
+    left, when a layer holds fewer than ``extend_min_layer_fraction`` of the
+    first layers' median (a strip of surface, not a tube), when the axis has
+    turned by more than ``extend_max_turn_deg`` or after ``extend_max_length``
+    radii; an extension shorter than ``extend_min_length`` radii is given back.
+    The added nodes' site values continue the chain's, at its own rate along
+    the axis. Modifies ``segid`` and ``site`` in place; returns ``(chain id,
+    nodes added, length in radii)`` triples.
+    """
+    X = idx.astype(np.float64)
+    dmax = float(depth.max())
+    thin_cache: dict = {}
+    out = []
+    for c in range(n_grown):
+        if types[c] != 1:
+            continue
+        nodes = np.flatnonzero(segid == c)
+        if nodes.size < 20:
+            continue
+        order = nodes[np.argsort(site[nodes], kind="stable")]
+        m = order.size
+        end = order[int((1 - frac) * m):]
+        back = order[int((1 - 2 * frac) * m): int((1 - frac) * m)]
+        r = float(np.percentile(depth[end], p.extend_radius_percentile))
+        if r > p.extend_max_radius_fraction * dmax:
+            continue
+        R = min(p.extend_thin_factor * r, p.extend_max_thin_fraction * dmax)
+        key = round(R, 2)
+        if key not in thin_cache:
+            thin_cache[key] = local_thin_mask(idx, R)
+        thin = thin_cache[key]
+        win = order[int((1 - 2 * frac) * m):]
+        a = np.linalg.svd(X[win] - X[win].mean(axis=0), full_matrices=False)[2][0]
+        if (X[end].mean(axis=0) - X[back].mean(axis=0)) @ a < 0:
+            a = -a
+        o0, a0 = X[end].mean(axis=0), a.copy()
+        s0 = float(((X[end] - o0) @ a0).max())
+        o = o0
+        # site value per grid unit along the axis near the end (the chain's own t scale)
+        sw = (X[win] - o0) @ a0
+        slope = float(np.polyfit(sw, site[win], 1)[0]) if np.ptp(sw) > 0 else 0.0
+        if not slope > 0:
+            slope = float(np.ptp(site[order]) / max(np.ptp((X[order] - o0) @ a0), 1e-9))
+        inset = np.zeros(segid.size, bool)
+        inset[nodes] = True
+        taken: list = []
+        frontier = end
+        recent = win
+        length = 0.0
+        while frontier.size and length <= p.extend_max_length * r:
+            nb = np.unique(W[frontier].indices)
+            nb = nb[(segid[nb] < 0) & ~inset[nb]]
+            if nb.size == 0:
+                break
+            d = X[nb] - o
+            ax = d @ a
+            perp = np.linalg.norm(d - ax[:, None] * a, axis=1)
+            nb = nb[(perp <= p.extend_tube_factor * r) & (ax >= -r)]
+            nb = nb[thin[nb]]
+            if nb.size == 0:
+                break
+            if len(taken) >= 3 and nb.size < p.extend_min_layer_fraction * np.median([x.size for x in taken[:3]]):
+                break
+            inset[nb] = True
+            taken.append(nb)
+            frontier = nb
+            length = max(length, float(((X[nb] - o0) @ a0).max()) - s0)
+            # the axis from the nodes nearest the front (the chain's end and what was taken)
+            recent = np.concatenate([recent, nb])
+            sr = (X[recent] - o) @ a
+            recent = recent[sr >= sr.max() - 4 * r]
+            if recent.size >= 10 and np.ptp((X[recent] - o) @ a) >= 3 * r:
+                an = np.linalg.svd(X[recent] - X[recent].mean(axis=0), full_matrices=False)[2][0]
+                a = an if an @ a >= 0 else -an
+                o = X[recent].mean(axis=0)
+                if a @ a0 < np.cos(np.radians(p.extend_max_turn_deg)):
+                    break
+        if not taken or length < p.extend_min_length * r:
+            continue
+        add = np.concatenate(taken)
+        segid[add] = c
+        site[add] = site[order].max() + slope * np.maximum((X[add] - o0) @ a0 - s0, 0.0) + 1e-9
+        out.append((c, int(add.size), round(length / max(r, 1e-9), 1)))
+    return out

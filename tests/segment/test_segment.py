@@ -54,27 +54,33 @@ def test_paper_2d_example(shapes):
 
 # Open poses x subjects (None: synth.default_subject(); 1-3: synth.random_subject) where the test does
 # not hold yet, with the figures measured at 2 cm (label:purity(size); 1 trunk, 2 head, 3/4 arms, 5/6 legs;
-# docs/segment.md, "Every open pose, four subjects"). Walk and run are left out (to keep the suite short):
-#   walk, default: trunk 0.84 < 0.87, limbs 0.97-1.00 (test_hand_touching_a_hip_gives_an_arm_chain): the hanging
-#       arms' upper halves touch the trunk along their length (arm chains 207/238 of 438/453; the thin-part
-#       split joins one upper arm: 4:0.97(365)); subject 1: its missing arm is a thin piece 4:0.98(373), trunk 0.83
-#   run, default: trunk 0.84, limbs 0.99-1.00 (upper arms and the back thigh's top in the trunk)
-#   walk, 1: 5 chains, one arm's mode is not among the first 6 eigenvectors (its chain stops at 56 nodes)
-#   run, 1: 5 chains, one arm missing (hand on the hip, upper arm on the trunk: a loop); trunk 0.72
-#   walk, 2: trunk 0.82, limbs 0.99-1.00 (upper arms in the trunk); run, 2: trunk 0.86, a leg 0.97
-#   walk, 3: a hand + hip chain 1:0.57(143): the contact is wider than the edges departure G cuts
-#   run, 3: trunk 0.75, a leg chain of 320 of 803 voxels, upper arms in the trunk
-_OPEN_LEFT_OUT = {("walk", s) for s in (None, 1, 2, 3)} | {("run", s) for s in (None, 1, 2, 3)}
+# docs/segment.md, "Every open pose, four subjects" and "M"). Walk and run hold for the default subject and
+# subject 2 since departure M (extend_chains) continues the hanging arms' chains along the upper arm lying
+# against the trunk (walk, default: trunk 0.838 -> 0.876; walk, 2: 0.819 -> 0.873; run, default: 0.844 -> 0.879,
+# but its end graph misses a join)
 _OPEN_FAILS = {
+    ("run", None): "six pure chains (trunk 0.879, limbs 0.99-1.00), but arm 3's shoulder end has no end-graph "
+                   "join: the trunk's curve (its Fiedler vector) ends at the other shoulder, a gap of 0.26 m "
+                   "(> 0.10 m); the same without M",
     ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder by two "
                    "layers, where the body's depth is what the arm's tube explains (docs/segment.md, H)",
     ("a_pose", 2): "arms 0.93 (shoulder overshoot, as t_pose)",
     ("reach_up", 2): "arms 0.946 (shoulder overshoot, as t_pose)",
+    ("walk", 1): "trunk 0.831: one upper arm is pressed into the trunk; the continuation (M) stops after 2.1 end "
+                 "radii (under extend_min_length) and the arm chain keeps 233 of 518 voxels",
+    ("run", 1): "5 chains, trunk 0.726: one arm has no chain (hand on the hip, upper arm on the trunk: a loop; "
+                "its mode is not among the first six eigenvectors)",
+    ("run", 2): "arm 4:0.899(328): its continuation (M) runs on past the shoulder joint into the trunk's "
+                "shoulder (36 trunk voxels; without M 4:1.00(245), trunk 0.858)",
+    ("walk", 3): "a hand + hip chain 1:0.57(143): the contact is wider than the edges departure G cuts; "
+                 "trunk 0.842",
+    ("run", 3): "trunk 0.769: a leg chain stops at the knee (320 of 803 voxels; the thigh is thicker than the "
+                "calf's tube, so M does not continue it: 483 leg voxels stay in the trunk)",
 }
 OPEN_CASES = [
     pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OPEN_FAILS[(pose, sub)])]
                  if (pose, sub) in _OPEN_FAILS else [], id=f"{pose}-{'default' if sub is None else sub}")
-    for sub in (None, 1, 2, 3) for pose in OPEN_POSES if (pose, sub) not in _OPEN_LEFT_OUT
+    for sub in (None, 1, 2, 3) for pose in OPEN_POSES
 ]
 
 
@@ -200,9 +206,10 @@ def test_contact_pose_separates_the_arms(shapes, subject):
 
 def test_thin_part_continuing_a_chain_is_joined_to_it(shapes):
     # walk: one arm's chain, grown from the hand, stops where the upper arm lies against the trunk; the
-    # split finds the upper arm beyond the buffer and joins it to that chain (4:1.00(207) -> 4:0.97(365))
+    # split finds the upper arm beyond the buffer and joins it to that chain (4:1.00(207) -> 4:0.97(365)).
+    # Departure M (extend_chains, on) continues that chain along the upper arm first, so it is off here
     idx, pts, lab = shapes.synth_body("walk")
-    seg = segment_nodes(idx, pts)
+    seg = segment_nodes(idx, pts, SegmentParams(extend_chains=False))
     assert seg.info["thin_parts_attached"], seg.info["thin_parts"]
     table = shapes.purity_table(seg, lab)
     assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
@@ -211,12 +218,19 @@ def test_thin_part_continuing_a_chain_is_joined_to_it(shapes):
 
 
 def test_thin_part_split_rejects_an_arm_resting_on_a_thigh(shapes):
-    # sitting with the hands on the thighs: arm + thigh make one thin, elongated but branched piece
-    idx, pts, _ = shapes.synth_body("sit")
-    seg = segment_nodes(idx, pts)
+    # sitting with the hands on the thighs: arm + thigh make one thin, elongated but branched piece (with the
+    # leg chains stopped at the knee, as they are without departure M)
+    idx, pts, lab = shapes.synth_body("sit")
+    seg = segment_nodes(idx, pts, SegmentParams(extend_chains=False))
     assert seg.info["n_thin_part_segments"] == 0
     pieces = [r for r in seg.info["thin_parts"] if "spread" in r]
     assert pieces and all(r["spread"] > SegmentParams().thin_part_max_spread * r["radius_m"] for r in pieces), pieces
+    # departure M continues the leg chains along the thighs (5/6:1.00(280) -> 1.00(718)); what is left of each
+    # arm is then a thin piece of its own, kept (3/4:1.00(357))
+    seg = segment_nodes(idx, pts)
+    table = shapes.purity_table(seg, lab)
+    assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    assert all(t[3] >= 0.95 for t in table if t[2] in LIMBS), table
 
 
 def test_thin_part_split_leaves_an_open_pose_unchanged(shapes):
