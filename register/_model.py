@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 _JOINT_KINDS = ("proximal", "distal", "from_distal", "along", "fraction", "bend", "mean")
-_AXIS_KINDS = ("junctions", "limbs", "feet", "bend")
+_AXIS_KINDS = ("junctions", "limbs", "feet", "bend", "offset")
 
 
 @dataclass(frozen=True)
@@ -206,15 +206,23 @@ class AxisCue:
       feet) stick out from the line of the limb: toes point forward.
     - ``"bend"``: the side towards which the bends of ``parts`` point (knees
       point forward), times ``sign``.
+    - ``"offset"`` (forward cues): the centroid of each of ``parts``' voxels
+      from the root's centroid, across up, times ``sign`` (independent of
+      the chains' orientation).
 
-    Forward cues are tried in order; the first that finds anything decides.
-    ``weight`` is kept for up cues, which are summed.
+    Forward cues vote together, each with its offset times ``weight`` (up
+    cues are summed the same way). A ``fallback`` forward cue votes only when
+    no other forward cue found anything (the human legs' offset: legs
+    stretched out in front when sitting on the floor, where the feet point
+    up and give no forward offset); the left/right call is then not
+    confident, but the pairs are named consistently with each other.
     """
 
     kind: str
     parts: tuple[str, ...]
     weight: float = 1.0
     sign: float = 1.0
+    fallback: bool = False
 
 
 @dataclass(frozen=True)
@@ -409,6 +417,12 @@ def _rise(d, where: str) -> RisePrior:
     return r
 
 
+def _flag(v, where: str) -> bool:
+    if not isinstance(v, bool):
+        raise EigenbodyError(f"{where}: expected true or false, found {v!r}")
+    return v
+
+
 def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
     """Build a :class:`BodyModel` from the JSON structure documented in docs/register.md."""
     if not isinstance(d, dict):
@@ -456,7 +470,8 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
         def cues(key):
             return tuple(
                 AxisCue(kind=str(c["kind"]), parts=tuple(str(x) for x in c["parts"]),
-                        weight=float(c.get("weight", 1.0)), sign=float(c.get("sign", 1.0)))
+                        weight=float(c.get("weight", 1.0)), sign=float(c.get("sign", 1.0)),
+                        fallback=_flag(c.get("fallback", False), f"{source}: {key}.fallback"))
                 for c in d.get(key, ())
             )
 

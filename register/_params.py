@@ -57,8 +57,11 @@ class RegisterParams:
     """Two segments joined end to end by a connection at least this probable may
     be merged into one chain (a limb that segmentation cut in two)."""
 
-    merge_max_thickness_ratio: float = 2.0
-    """... if their mean thicknesses differ by at most this factor."""
+    merge_max_thickness_ratio: float = 3.0
+    """... if their mean thicknesses differ by at most this factor (2 before: a
+    leg cut at a bent knee, its thigh piece 2.2-2.6 times as thick as the
+    shin, was not merged; the thickness and volume-share priors judge the
+    merged chain, see docs/register.md)."""
 
     max_merge_pieces: int = 3
     """Most segments merged into one chain."""

@@ -141,7 +141,11 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
     total = np.zeros(3)
     wsum = 0.0
     notes = []
-    for cue in model.forward_cues:  # every cue votes with its offset (metres) times its weight
+    cues = [c for c in model.forward_cues if not c.fallback]
+    cues += [c for c in model.forward_cues if c.fallback]
+    for cue in cues:  # every cue votes with its offset (metres) times its weight
+        if cue.fallback and wsum > 0:
+            continue  # a fallback cue votes only when no other found anything
         found = []
         if cue.kind == "junctions":
             a, b = cue.parts
@@ -154,6 +158,14 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
             found = _feet_cue(cue, model, skel, points, up, stature, params)
         elif cue.kind == "bend":
             found = _bend_cue(cue, model, skel, up, stature, params)
+        elif cue.kind == "offset":
+            root = points.get(model.root.name)
+            for name in cue.parts:
+                if name in points and len(points[name]) and root is not None and len(root):
+                    v = points[name].mean(axis=0) - root.mean(axis=0)
+                    v = v - (v @ up) * up
+                    if np.linalg.norm(v) >= params.side_min_offset_ratio * stature:
+                        found.append((name, cue.sign * v))
         else:  # "limbs" as a forward cue: the limbs' mean direction, proximal to distal
             for name in cue.parts:
                 if name in skel:
@@ -164,7 +176,8 @@ def body_axes(model: BodyModel, skel: dict, points: dict, stature: float, params
         for name, off in found:
             total += cue.weight * off
             wsum += cue.weight * float(np.linalg.norm(off))
-            notes.append(f"{cue.kind} of {name}" if cue.kind != "junctions" else name)
+            notes.append((f"{cue.kind} of {name}" if cue.kind != "junctions" else name)
+                         + (" (fallback)" if cue.fallback else ""))
     fwd = _unit(total - (total @ up) * up) if wsum > 0 else None
     agreement = float(np.linalg.norm(total - (total @ up) * up) / wsum) if wsum > 0 else 0.0
     left = _unit(np.cross(up, fwd)) if fwd is not None else None
@@ -206,7 +219,9 @@ def decide_sides(model: BodyModel, skel: dict, points: dict, stature: float,
         return res
     rename: dict[str, str] = {}
     seps = []
-    confident = agreement >= params.side_min_agreement
+    # a fallback cue (no direct evidence of the front) names the pairs consistently but is
+    # not confident
+    confident = agreement >= params.side_min_agreement and not any("(fallback)" in n for n in notes)
     root = skel.get(model.root.name)
     for lname, rname in pairs:
         have_l, have_r = lname in skel, rname in skel
