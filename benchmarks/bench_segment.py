@@ -22,7 +22,9 @@ ours with ``residual_tol`` set to it). Per size and target it prints:
   on its own problem (``D^-1/2 L D^-1/2``, vectors ``D^1/2 v``), and the
   measure on L of its subspace is printed beside it (it is not L's eigenspace,
   so it stays ~0.2 at any tolerance);
-* the speed-up of ours against each, and the load average (shared machine).
+* the speed-up of ours against each, and the load average at the start and
+  end of the size (the machine is shared). Every timed call, every method, is
+  the best of ``--best-of`` (3) below 100k voxels and one call at 200k.
 
 One BLAS thread for every method. Then the whole segmentation
 (``segment_nodes``) of bodies at 2 cm voxels, with its time split and the
@@ -76,6 +78,15 @@ def timed(fn, *a, **kw):
     return out, time.perf_counter() - t
 
 
+def timed_best(repeats: int, fn, *a, **kw):
+    """``timed`` best of ``repeats`` calls (the last call's result)."""
+    best = np.inf
+    for _ in range(max(1, repeats)):
+        out, s = timed(fn, *a, **kw)
+        best = min(best, s)
+    return out, best
+
+
 TOLS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 0.0)  # ARPACK tol, loosest first (0: machine precision)
 
 
@@ -127,13 +138,14 @@ def _sklearn_eigsh(fn):
         skse.eigsh = old
 
 
-def _loosest(name, solve, residual, targets, patch=None, extra=None):
+def _loosest(name, solve, residual, targets, patch=None, extra=None, repeats=1):
     """Per target, the loosest tol in TOLS whose result meets it, then a plain timed run at that tol.
 
     ``solve(tol, eigsh)`` returns vectors; ``residual(vectors)`` the measure.
     Returns {target: (tol, seconds, residual, met, extra(vectors) or None)};
     when no tol meets a target, the run at tol 0 is reported with ``met``
-    False. Prints the residual each tol reached.
+    False. The time is the best of ``repeats`` plain calls. Prints the
+    residual each tol reached.
     """
     shared = _SharedShiftInvert()
     chosen, seen = {}, {}
@@ -151,7 +163,7 @@ def _loosest(name, solve, residual, targets, patch=None, extra=None):
     for t in targets:
         tol = chosen.get(t, 0.0)
         if tol not in runs:
-            V, s = timed(solve, tol, sla.eigsh)
+            V, s = timed_best(repeats, solve, tol, sla.eigsh)
             runs[tol] = (s, residual(V), extra(V) if extra else None)
             print(f"    {name:>17} timed:  tol {tol:.0e} {s:7.2f} s, residual {runs[tol][1]:.1e}"
                   + (f" (on L {runs[tol][2]:.1e})" if extra else ""), flush=True)
@@ -160,11 +172,15 @@ def _loosest(name, solve, residual, targets, patch=None, extra=None):
     return out
 
 
-def bench_size(target: int, baselines: bool, d: int, tight: float):
-    """Graph, ours and the baselines at ``residual_tol`` and at ``tight`` (both relative to lambda_d)."""
+def bench_size(target: int, baselines: bool, d: int, tight: float, repeats: int):
+    """Graph, ours and the baselines at ``residual_tol`` and at ``tight`` (both relative to lambda_d).
+
+    Every timed call (every method) is the best of ``repeats``.
+    """
+    load0 = os.getloadavg()[0]
     vs = 0.02 * (VOXELS_AT_2CM / target) ** (1 / 3)
     idx, _, _ = body_nodes("star", vs)
-    W, t_graph = timed(build_graph, idx, 26)
+    W, t_graph = timed_best(repeats, build_graph, idx, 26)
     nc, lab = connected_components(W, directed=False)
     if nc > 1:  # the baselines need one component (one null vector); keep the largest
         idx = idx[lab == np.argmax(np.bincount(lab))]
@@ -174,19 +190,20 @@ def bench_size(target: int, baselines: bool, d: int, tight: float):
     null = np.full(n, 1 / np.sqrt(n))
     loose = SegmentParams().residual_tol
     targets = (loose, tight)
-    row = {"n": n, "voxel_m": vs, "graph_s": t_graph, "load": os.getloadavg()[0], "targets": targets, "ours": {}}
+    row = {"n": n, "voxel_m": vs, "graph_s": t_graph, "targets": targets, "ours": {}, "repeats": repeats}
     for t in targets:
         p = SegmentParams(n_dims=d, residual_tol=t, lobpcg_maxiter=max(SegmentParams().lobpcg_maxiter, 1000)
                           if t < loose else SegmentParams().lobpcg_maxiter)
-        (Y, lam, info), s = timed(laplacian_eigenmap, W, d, p)
+        (Y, lam, info), s = timed_best(repeats, laplacian_eigenmap, W, d, p)
         row["ours"][t] = (s, common_residual(L, Y, null, d), info["solver"], info["iterations"], info["converged"])
     if baselines:
         with blas_threads(SegmentParams()):  # the same BLAS threads as ours
-            row.update(_baselines(W, L, null, d, targets))
+            row.update(_baselines(W, L, null, d, targets, repeats))
+    row["load"] = (load0, os.getloadavg()[0])
     return row
 
 
-def _baselines(W, L, null, d, targets):
+def _baselines(W, L, null, d, targets, repeats):
     from sklearn.manifold import SpectralEmbedding, spectral_embedding
 
     n = W.shape[0]
@@ -218,9 +235,10 @@ def _baselines(W, L, null, d, targets):
         return common_residual(Lsym, V * np.sqrt(deg)[:, None], null_sym, d)
 
     # SpectralEmbedding's vectors as eigenvectors of L (extra): Rayleigh-Ritz of L in their span
-    return {"eigsh": _loosest("eigsh", eig, on_l, targets),
-            "sk_l": _loosest("sklearn L", sk_l, on_l, targets, _sklearn_eigsh),
-            "sk_se": _loosest("SpectralEmbedding", sk_se, on_lsym, targets, _sklearn_eigsh, extra=on_l)}
+    return {"eigsh": _loosest("eigsh", eig, on_l, targets, repeats=repeats),
+            "sk_l": _loosest("sklearn L", sk_l, on_l, targets, _sklearn_eigsh, repeats=repeats),
+            "sk_se": _loosest("SpectralEmbedding", sk_se, on_lsym, targets, _sklearn_eigsh, extra=on_l,
+                              repeats=repeats)}
 
 
 def _warm_up(d: int) -> None:
@@ -237,8 +255,8 @@ def _speed_table(rows) -> None:
     """The eigen-solve table, markdown (as pasted into docs/segment.md)."""
     print("\n| voxels | graph ms | target | ours s (solver, iters) | ours residual | eigsh s (tol) | eigsh residual"
           " | sklearn L s (eigen_tol) | sklearn L residual | SpectralEmbedding s (eigen_tol) | its residual / on L"
-          " | x eigsh | x sklearn L | x SpectralEmbedding | load |")
-    print("|" + "---|" * 15)
+          " | x eigsh | x sklearn L | x SpectralEmbedding | best of | load |")
+    print("|" + "---|" * 16)
 
     def cell(b, t):
         tol, s, r, met, _ = b[t]
@@ -255,7 +273,7 @@ def _speed_table(rows) -> None:
                          + "".join(f" | {r[key][t][1] / s:.1f}" for key in ("eigsh", "sk_l", "sk_se")) + " |")
             else:
                 line += " |" + " - |" * 9
-            print(line + f" {r['load']:.2f} |", flush=True)
+            print(line + f" {r['repeats']} | {r['load'][0]:.1f}-{r['load'][1]:.1f} |", flush=True)
 
 
 def bench_bodies(poses, repeats: int):
@@ -433,6 +451,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-baselines", action="store_true", help="skip scipy eigsh and scikit-learn")
     ap.add_argument("--baseline-max", type=int, default=None, metavar="VOXELS",
                     help="run the baselines only at target sizes up to this (e.g. 60000 skips the ~10-minute 200k ones)")
+    ap.add_argument("--best-of", type=int, default=3,
+                    help="every timed eigen solve (every method) is the best of this many calls below 100k voxels"
+                         " (one call at 200k, where a baseline call takes 2-3 min)")
     ap.add_argument("--tight", type=float, default=1e-6,
                     help="the second target residual (relative to lambda_d), one the baselines reach")
     ap.add_argument("--repeats", type=int, default=2, help="repeats of the whole segmentation (best kept)")
@@ -466,7 +487,7 @@ def main(argv=None) -> int:
     for target in sizes:
         base = not args.no_baselines and (args.baseline_max is None or target <= args.baseline_max)
         print(f"~{target} voxels{'' if base else ' (no baselines)'}:", flush=True)
-        rows.append(bench_size(target, base, args.dims, args.tight))
+        rows.append(bench_size(target, base, args.dims, args.tight, args.best_of if target < 100000 else 1))
         for t, (s, res, solver, it, ok) in rows[-1]["ours"].items():
             print(f"    {'ours':>17} residual_tol {t:.0e}: {s:7.2f} s, residual {res:.1e} ({solver}, {it} iterations"
                   f"{'' if ok else ', NOT converged'})", flush=True)
@@ -475,7 +496,7 @@ def main(argv=None) -> int:
     poses = ["t_pose", "star", "hands_on_hips"] if args.quick else [
         "t_pose", "a_pose", "star", "reach_up", "walk", "run", "hands_on_hips", "arms_at_sides", "arms_crossed"]
     print("\nwhole segmentation at 2 cm voxels (best of repeats); purity = majority-label fraction per chain")
-    print(f"{'pose':>14} {'voxels':>7} {'total s':>8} {'graph':>6} {'eigen':>6} {'grow':>6} {'segs':>6} {'segs':>5}"
+    print(f"{'pose':>14} {'voxels':>7} {'total s':>8} {'graph':>6} {'eigen':>6} {'grow':>6} {'seg s':>6} {'segs':>5}"
           "  chains (label:purity; 1 trunk 2 head 3/4 arms 5/6 legs)")
     for pose, n, t, tm, ns, pur in bench_bodies(poses, args.repeats):
         chains = " ".join(f"{lab}:{p:.3f}" for lab, p in pur)
