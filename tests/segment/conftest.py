@@ -25,6 +25,16 @@ def synth_body(pose: str, voxel_size_m: float = 0.02, subject: int | None = None
     return idx, origin + voxel_size_m * idx, lab[occ]
 
 
+@functools.cache
+def segment_body(pose: str, voxel_size_m: float = 0.02, subject: int | None = None, params=None):
+    """``segment.segment_nodes`` of :func:`synth_body` (cached: several tests segment the same body with the
+    same parameters; the returned Segmentation must not be modified)."""
+    from segment import segment_nodes
+
+    idx, pts, _ = synth_body(pose, voxel_size_m, subject)
+    return segment_nodes(idx, pts, params)
+
+
 def paper_2d_example():
     """Pixels of a 2-D figure like the paper's Fig. 2.
 
@@ -72,6 +82,7 @@ def purity_table(seg, labels):
 
 class _Shapes:
     synth_body = staticmethod(synth_body)
+    segment_body = staticmethod(segment_body)
     paper_2d_example = staticmethod(paper_2d_example)
     purity_table = staticmethod(purity_table)
 

@@ -87,7 +87,7 @@ OPEN_CASES = [
 @pytest.mark.parametrize(("pose", "subject"), OPEN_CASES)
 def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
     idx, pts, lab = shapes.synth_body(pose, 0.02, subject)
-    seg = segment_nodes(idx, pts)
+    seg = shapes.segment_body(pose, 0.02, subject)
     assert seg.ok, seg.message
     table = shapes.purity_table(seg, lab)
     assert len(seg.segments) == 6, table
@@ -111,7 +111,7 @@ def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
 def test_hand_touching_a_hip_gives_an_arm_chain(shapes):
     # walk: one hand touches the hip through a few voxels; departure G cuts those grid edges and re-embeds
     idx, pts, lab = shapes.synth_body("walk")
-    seg = segment_nodes(idx, pts)
+    seg = shapes.segment_body("walk")
     assert seg.info["contact_edges"] > 0
     table = shapes.purity_table(seg, lab)
     assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
@@ -125,7 +125,7 @@ def test_leg_bent_at_the_knee_is_one_chain(shapes):
     # run, random_subject(1): growing stops at the sharply bent knee and the thigh is grown as a second
     # chain from its middle; departure I joins the two (they meet end to end, no other segment there)
     idx, pts, lab = shapes.synth_body("run", 0.02, 1)
-    seg = segment_nodes(idx, pts)
+    seg = shapes.segment_body("run", 0.02, 1)
     assert seg.info["merged_chains"], seg.info["merged_chains"]
     table = shapes.purity_table(seg, lab)
     # leg 5: 641 + 628 -> one chain of 1269 of its 1415 voxels (the other leg's chain stops at its knee and
@@ -204,12 +204,35 @@ def test_contact_pose_separates_the_arms(shapes, subject):
         assert not [t for t in shapes.purity_table(segment_nodes(idx, pts, OFF), lab) if t[2] in (3, 4)]
 
 
+NO_EXTENSION = SegmentParams(extend_chains=False)  # departure M switched off
+
+
+def test_arm_chain_is_continued_along_the_upper_arm(shapes):
+    # walk: the swinging arms hang against the trunk; each arm's chain, grown from the hand, stops where the
+    # upper arm begins to touch the trunk (3:1.00(238) of 453 voxels). Departure M continues both chains along
+    # their 3-D axis through free nodes as thin as the arm's tube: 3:0.99(399), 4:1.00(380) of 438
+    idx, pts, lab = shapes.synth_body("walk")
+    seg = shapes.segment_body("walk")
+    ext = seg.info["extended_chains"]
+    table = shapes.purity_table(seg, lab)
+    assert sorted(np.bincount(lab[seg.segments[c].nodes]).argmax() for c, _, _ in ext) == [3, 4], (ext, table)
+    for arm in (3, 4):
+        mine = [t for t in table if t[2] == arm]
+        assert len(mine) == 1 and mine[0][3] >= 0.95 and mine[0][1] >= 0.8 * np.sum(lab == arm), table
+    trunk = [t for t in table if t[2] == 1]
+    assert len(trunk) == 1 and trunk[0][3] >= TRUNK_PURITY_FLOOR, table
+    # without it one arm's chain stops at half the arm and the trunk keeps the rest (trunk 0.84)
+    off = shapes.purity_table(shapes.segment_body("walk", params=NO_EXTENSION), lab)
+    assert min(t[1] / np.sum(lab == t[2]) for t in off if t[2] in (3, 4)) < 0.6, off
+    assert [t[3] for t in off if t[2] == 1][0] < TRUNK_PURITY_FLOOR, off
+
+
 def test_thin_part_continuing_a_chain_is_joined_to_it(shapes):
     # walk: one arm's chain, grown from the hand, stops where the upper arm lies against the trunk; the
     # split finds the upper arm beyond the buffer and joins it to that chain (4:1.00(207) -> 4:0.97(365)).
     # Departure M (extend_chains, on) continues that chain along the upper arm first, so it is off here
     idx, pts, lab = shapes.synth_body("walk")
-    seg = segment_nodes(idx, pts, SegmentParams(extend_chains=False))
+    seg = shapes.segment_body("walk", params=NO_EXTENSION)
     assert seg.info["thin_parts_attached"], seg.info["thin_parts"]
     table = shapes.purity_table(seg, lab)
     assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
@@ -221,7 +244,7 @@ def test_thin_part_split_rejects_an_arm_resting_on_a_thigh(shapes):
     # sitting with the hands on the thighs: arm + thigh make one thin, elongated but branched piece (with the
     # leg chains stopped at the knee, as they are without departure M)
     idx, pts, lab = shapes.synth_body("sit")
-    seg = segment_nodes(idx, pts, SegmentParams(extend_chains=False))
+    seg = segment_nodes(idx, pts, NO_EXTENSION)
     assert seg.info["n_thin_part_segments"] == 0
     pieces = [r for r in seg.info["thin_parts"] if "spread" in r]
     assert pieces and all(r["spread"] > SegmentParams().thin_part_max_spread * r["radius_m"] for r in pieces), pieces
@@ -236,7 +259,7 @@ def test_thin_part_split_rejects_an_arm_resting_on_a_thigh(shapes):
 def test_thin_part_split_leaves_an_open_pose_unchanged(shapes):
     idx, pts, _ = shapes.synth_body("t_pose")
     off = segment_nodes(idx, pts, OFF)
-    on = segment_nodes(idx, pts)
+    on = shapes.segment_body("t_pose")
     assert on.info["n_thin_part_segments"] == 0 and len(on.info["thin_part_radii_m"]) == 3
     assert np.array_equal(off.segment_id, on.segment_id)
 
@@ -291,7 +314,7 @@ def test_loop_back_contact_separates_the_arms(shapes):
 
 def test_rotation_within_a_near_degenerate_pair(shapes, rng):
     idx, pts, lab = shapes.synth_body("t_pose")
-    seg = segment_nodes(idx, pts)
+    seg = shapes.segment_body("t_pose")
     lam = seg.eigenvalues
     gaps = np.diff(lam) / lam[1:]
     j = int(np.argmin(gaps))
