@@ -40,6 +40,11 @@ class Chain:
         Skeleton from chain end 0 to chain end 1.
     breakable : (bool, bool)
         Whether the piece at each chain end is a Type 2 (breakable) segment.
+    max_turn_deg : float
+        The largest turn of the curve at a join, degrees: the angle between
+        the direction in which one piece arrives at the joined end and the
+        one in which the next leaves its end (0 for a single segment; 180 a
+        U-turn, two limbs side by side joined at their tips).
     """
 
     key: int
@@ -51,6 +56,7 @@ class Chain:
     thickness_m: float
     curve_world: np.ndarray
     breakable: tuple[bool, bool]
+    max_turn_deg: float = 0.0
 
     @property
     def segment_ids(self) -> tuple[int, ...]:
@@ -120,8 +126,13 @@ def _make(key: int, seg: Segmentation, pieces, joins, conn) -> Chain:
     end1 = ChainEnd(last[0], 0 if last[1] else 1)
     brk = seg.end_graph.breakable
     p = 1.0
+    turn = 0.0
     for a, b in joins:
         p *= conn.get(frozenset((a, b)), 0.0)
+        da = end_direction(seg.segments[a.segment_id].curve_world, a.end)
+        db = -end_direction(seg.segments[b.segment_id].curve_world, b.end)  # leaving b
+        if da.any() and db.any():
+            turn = max(turn, float(np.degrees(np.arccos(np.clip(da @ db, -1.0, 1.0)))))
     return Chain(
         key=key,
         pieces=tuple(pieces),
@@ -133,7 +144,24 @@ def _make(key: int, seg: Segmentation, pieces, joins, conn) -> Chain:
         curve_world=np.concatenate(curves, axis=0),
         breakable=(bool(brk[first[0]]) if first[0] < len(brk) else seg.segments[first[0]].seg_type == 2,
                    bool(brk[last[0]]) if last[0] < len(brk) else seg.segments[last[0]].seg_type == 2),
+        max_turn_deg=turn,
     )
+
+
+def end_direction(curve: np.ndarray, end: int, span_fraction: float = 0.25) -> np.ndarray:
+    """Unit direction (3,) in which a curve arrives at its ``end`` (0 or 1): from the point
+    ``span_fraction`` of its arc length in from that end to the end. Zero if degenerate."""
+    c = np.asarray(curve, np.float64).reshape(-1, 3)
+    if end == 0:
+        c = c[::-1]
+    if len(c) < 2:
+        return np.zeros(3)
+    L = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c, axis=0), axis=1))])
+    at = L[-1] * (1.0 - span_fraction)
+    p = np.array([np.interp(at, L, c[:, k]) for k in range(3)])
+    v = c[-1] - p
+    n = float(np.linalg.norm(v))
+    return v / n if n > 1e-12 else np.zeros(3)
 
 
 def build_chains(seg: Segmentation, conn: dict[frozenset, float], merge_min_probability: float,
@@ -143,7 +171,8 @@ def build_chains(seg: Segmentation, conn: dict[frozenset, float], merge_min_prob
     Two segments are merged through ends ``a`` and ``b`` when the connection
     ``a``-``b`` has probability >= ``merge_min_probability`` and their mean
     thicknesses differ by at most ``merge_max_thickness_ratio``. Merged chains
-    are listed once (not once per direction).
+    are listed once (not once per direction). Each chain records the largest
+    turn of its curve at a join (``Chain.max_turn_deg``).
     """
     n = len(seg.segments)
     chains = [_make(i, seg, [(i, False)], [], conn) for i in range(n)]

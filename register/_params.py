@@ -63,6 +63,16 @@ class RegisterParams:
     shin, was not merged; the thickness and volume-share priors judge the
     merged chain, see docs/register.md)."""
 
+    merge_max_turn_deg: float = 120.0
+    """A merged chain whose curve turns by more than this many degrees at a join
+    (the direction in which one piece arrives at its end against the one in
+    which the next leaves its end) cannot play a part other than the root:
+    a limb does not double back on itself (180 turns the test off). On the
+    standard suite the limb merges of right registrations turn by 3-10 deg
+    (a leg cut at a bent knee included); 153-166 deg were two shins joined
+    at the feet in wrong ones. The root is exempt: trunk pieces cut by
+    segment meet at any angle (132 deg on the quick suite's walk)."""
+
     max_merge_pieces: int = 3
     """Most segments merged into one chain."""
 
@@ -228,6 +238,9 @@ class RegisterParams:
             if getattr(self, name) > 1:
                 raise EigenbodyError(f"RegisterParams.{name}: expected a probability in [0, 1], "
                                      f"found {getattr(self, name)!r}")
+        if self.merge_max_turn_deg > 180:
+            raise EigenbodyError("RegisterParams.merge_max_turn_deg: expected an angle in [0, 180], "
+                                 f"found {self.merge_max_turn_deg!r}")
         if self.merge_max_thickness_ratio < 1:
             raise EigenbodyError("RegisterParams.merge_max_thickness_ratio: expected >= 1, "
                                  f"found {self.merge_max_thickness_ratio!r}")

@@ -227,6 +227,7 @@ class _Scorer:
                     "z_length": zl, "z_thickness": zt, "p": math.exp(lp),
                     "p_upright": math.exp(lu), "p_volume": math.exp(lv),
                     "volume_share": math.exp(self.log_share[ck]), "p_align": math.exp(la),
+                    "turn_deg": c.max_turn_deg,
                 }
         for pa in attach.values():
             logp += math.log(max(pa, 1e-300))
@@ -393,6 +394,8 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
             for m in key[1]:
                 for other, pc in by_end.get(m, ()):
                     for ck, o in chains_at.get(other, ()):
+                        if chains[ck].max_turn_deg > params.merge_max_turn_deg:
+                            continue  # a limb does not double back on itself
                         if pc > found.get((ck, o), 0.0):
                             found[(ck, o)] = pc
         got = sorted(((math.log(max(pa, 1e-300)) + scorer.log_join[ck] + part_term(name, ck)

@@ -160,3 +160,29 @@ def test_sitting_legs_name_the_sides_consistently(make_seg, human, heading):
     assert got["left_arm"] == [3] and got["left_leg"] == [4], reg.message
     assert got["right_arm"] == [2] and got["right_leg"] == [5], reg.message
     assert _parts(off)["left_arm"] == [2]  # without the fallback: named against the legs
+
+
+def test_two_legs_joined_at_the_feet_are_not_one_leg(make_seg, human):
+    # feet together, toes forward; the right leg's chain stops 45 cm below the pelvis (its
+    # thigh left in the trunk, standard suite: crouch s3, sit s3): without the turn limit the
+    # two shins, joined toe to toe (a U-turn), make one long "left leg"
+    chains = human("A")[:4]
+    for sgn in (-1, 1):
+        hip = np.array([0.10 * sgn, 0, 0.90 if sgn < 0 else 0.45])
+        knee, ankle = np.array([0.11 * sgn, 0.02, 0.50]), np.array([0.05 * sgn, 0, 0.09])
+        chains.append((np.array([hip, knee, ankle, [0.04 * sgn, 0.17, 0.05]]), 0.065))
+    seg, _truth, _pieces = make_seg(chains, link_m=0.3)
+    assert len(seg.segments) == 6
+    off = register.register(seg, params=register.RegisterParams(merge_max_turn_deg=180.0))
+    assert [4, 5] in _parts(off).values(), off.message
+    assert max(t["turn_deg"] for t in off.best.terms["parts"].values()) > 150
+    reg = register.register(seg)
+    got = _parts(reg)
+    assert all(len(v) == 1 for v in got.values()), reg.message
+    assert got["trunk"] == [0] and got["head"] == [1]
+    assert [4] in [got.get("left_leg"), got.get("right_leg")], reg.message
+
+
+def test_turn_limit_is_checked():
+    with pytest.raises(EigenbodyError, match="merge_max_turn_deg"):
+        register.RegisterParams(merge_max_turn_deg=200.0)

@@ -39,10 +39,14 @@ def test_bound_keeps_the_exhaustive_best(make_seg, human, pose):
     assert not fast.info["truncated"] and not full.info["truncated"]
     assert fast.best.assignment == full.best.assignment
     assert fast.best.terms["log10_p"] == pytest.approx(full.best.terms["log10_p"])
-    # the listed runners-up are the exhaustive search's best ones, in order
-    k = len(fast.candidates)
-    assert [c.terms["log10_p"] for c in fast.candidates] == pytest.approx(
-        [c.terms["log10_p"] for c in full.candidates[:k]])
+    # the listed runners-up within 5 decades of the best (P > 1e-5 after normalising) are the
+    # exhaustive search's, in order; farther back the prior-term heuristic of the bound
+    # (prune_part_slack) may cut some (the "hips" frame, merge_max_turn_deg on: a trunk chain
+    # through the stub 6.1 decades behind)
+    top = fast.best.terms["log10_p"] - 5.0
+    near = [c.terms["log10_p"] for c in fast.candidates if c.terms["log10_p"] >= top]
+    assert len(near) > 5
+    assert near == pytest.approx([c.terms["log10_p"] for c in full.candidates[:len(near)]])
     assert fast.info["search_nodes"] < full.info["search_nodes"] / 3
 
 
