@@ -436,7 +436,8 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
     # least their total minus the largest savings of that many available chains (the
     # stature loosened by a tenth of prune_part_slack in log units, as for the prior terms)
     if state["log_s"] is not None:
-        scale = params.leftover_length_ratio * math.exp(state["log_s"] + 0.1 * slack)
+        # (capped: a huge slack, as in benchmarks/bench_register.py's brute force, overflowed)
+        scale = params.leftover_length_ratio * math.exp(min(state["log_s"] + 0.1 * slack, 700.0))
         seg_cost = [L / scale for L in scorer.seg_len]
         chain_save = [sum(seg_cost[sg] for sg in scorer.chain_segs[c.key]) for c in chains]
         by_saving = [(chain_save[k], masks[k]) for k in
