@@ -148,7 +148,8 @@ def connected_components(W: sp.spmatrix) -> tuple[int, np.ndarray]:
     return int(ncomp), remap[lab].astype(np.int64)
 
 
-def contact_edges(W: sp.csr_matrix, Z: np.ndarray, ratio: float) -> np.ndarray:
+def contact_edges(W: sp.csr_matrix, Z: np.ndarray, ratio: float, grow_ratio: float = 0.0,
+                  grow_hops: int = 0) -> np.ndarray:
     """Mask of the stored entries of ``W`` that join two touching surfaces rather than one body.
 
     An edge (i, j) is a *contact* when its eigenspace length ``|Z_i - Z_j|``
@@ -166,6 +167,11 @@ def contact_edges(W: sp.csr_matrix, Z: np.ndarray, ratio: float) -> np.ndarray:
         Eigenspace coordinates of the nodes.
     ratio : float
         Threshold on the edge length over the local gradient.
+    grow_ratio, grow_hops : float, int
+        When both > 0 and some contact is found, the edges whose two nodes lie
+        within ``grow_hops`` grid hops of a contact edge's nodes and whose ratio
+        exceeds ``grow_ratio`` are contacts too (a hand lying against a hip over
+        many voxels: the strongest edges pass ``ratio``, their neighbours less).
 
     Returns
     -------
@@ -183,7 +189,16 @@ def contact_edges(W: sp.csr_matrix, Z: np.ndarray, ratio: float) -> np.ndarray:
     has = counts > 0
     g[has] = dz[order][mid[has]]
     scale = np.maximum(g[rows], g[cols])
-    return dz > ratio * np.maximum(scale, 1e-300)
+    r = dz / np.maximum(scale, 1e-300)
+    mask = r > ratio
+    if grow_ratio > 0 and grow_hops > 0 and mask.any():
+        near = np.zeros(n, bool)
+        near[rows[mask]] = True
+        near[cols[mask]] = True
+        for _ in range(grow_hops):
+            near |= W @ near.astype(np.float64) > 0
+        mask |= (r > grow_ratio) & near[rows] & near[cols]
+    return mask
 
 
 def drop_edges(W: sp.csr_matrix, mask: np.ndarray) -> sp.csr_matrix:

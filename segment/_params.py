@@ -110,6 +110,13 @@ class SegmentParams:
     nodes (median edge length there), and re-embed: two surfaces touching, a hand on a hip (departure G; 0: off)."""
     contact_max_passes: int = 3
     """... at most this many cut-and-re-embed passes."""
+    contact_grow_ratio: float = 0.0
+    """... edges within ``contact_grow_hops`` grid hops of a contact (both nodes) whose length over the local
+    gradient exceeds this are cut with it: a hand lying against the hip over many voxels has a few edges above
+    ``contact_edge_ratio`` and many at 2-4 beside them (departure G, wide contacts; 0: off). 1.5 gives walk of
+    random_subject(3) six pure chains (exact voxels; docs/segment.md, G); off until measured end to end."""
+    contact_grow_hops: int = 1
+    """... that neighbourhood, in grid hops from the contact edges' nodes (0: off)."""
     spline_knots: int = 24
     """The d-D spline is fitted to at most this many bins of nodes (means over t), for speed."""
     linearity_min: float = 0.9

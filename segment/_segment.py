@@ -172,7 +172,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         # grid edges between touching surfaces (a hand on a hip): cut them and re-embed, until none is left
         n_cut = 0
         for _ in range(p.contact_max_passes):
-            cmask = contact_edges(Wr, Z, p.contact_edge_ratio)
+            cmask = contact_edges(Wr, Z, p.contact_edge_ratio, p.contact_grow_ratio, p.contact_grow_hops)
             if not cmask.any():
                 break
             W_try = drop_edges(Wr, cmask)
@@ -365,7 +365,7 @@ def _remainder_chains(W, segid, p: SegmentParams, n):
     return out
 
 
-def local_thin_mask(node_index: np.ndarray, radius_nodes: float) -> np.ndarray:
+def local_thin_mask(node_index: np.ndarray, radius_nodes: float, depth: np.ndarray | None = None) -> np.ndarray:
     """Nodes not covered by any ball of ``radius_nodes`` (node spacings) that fits inside the node set.
 
     The complement of the morphological opening of the occupancy by a ball: a
@@ -378,6 +378,9 @@ def local_thin_mask(node_index: np.ndarray, radius_nodes: float) -> np.ndarray:
         Grid indices of the nodes (k = 2 or 3).
     radius_nodes : float
         Ball radius in node spacings.
+    depth : (n,) float, optional
+        The nodes' depth (their Euclidean distance transform, ``_node_depth``)
+        when already computed: the same mask, one distance transform fewer.
 
     Returns
     -------
@@ -385,8 +388,13 @@ def local_thin_mask(node_index: np.ndarray, radius_nodes: float) -> np.ndarray:
     """
     from scipy import ndimage
 
-    occ, rel = _occupancy(node_index, int(np.ceil(radius_nodes)) + 2)
-    core = ndimage.distance_transform_edt(occ) >= radius_nodes  # centres of balls inside the nodes
+    if depth is None:
+        occ, rel = _occupancy(node_index, int(np.ceil(radius_nodes)) + 2)
+        core = ndimage.distance_transform_edt(occ) >= radius_nodes  # centres of balls inside the nodes
+    else:
+        occ, rel = _occupancy(node_index, 1)
+        core = np.zeros(occ.shape, bool)
+        core[rel] = np.asarray(depth) >= radius_nodes
     if not core.any():
         return np.ones(len(rel[0]), bool)
     covered = ndimage.distance_transform_edt(~core) <= radius_nodes
@@ -441,7 +449,7 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
     free = np.flatnonzero(segid < 0)
     if free.size == 0:
         return []
-    keep = local_thin_mask(idx, radius_nodes)
+    keep = local_thin_mask(idx, radius_nodes, depth)
     near = segid >= 0
     for _ in range(buffer_hops):  # leave out the grown chains' stubs (shoulder, hip)
         near = near | (W @ near.astype(np.float64) > 0)
@@ -966,7 +974,7 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
         R = min(p.extend_thin_factor * r, p.extend_max_thin_fraction * dmax)
         key = round(R, 2)
         if key not in thin_cache:
-            thin_cache[key] = local_thin_mask(idx, R)
+            thin_cache[key] = local_thin_mask(idx, R, depth)
         thin = thin_cache[key]
         win = order[int((1 - 2 * frac) * m):]
         a = np.linalg.svd(X[win] - X[win].mean(axis=0), full_matrices=False)[2][0]

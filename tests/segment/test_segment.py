@@ -73,7 +73,8 @@ _OPEN_FAILS = {
     ("run", 2): "arm 4:0.899(328): its continuation (M) runs on past the shoulder joint into the trunk's "
                 "shoulder (36 trunk voxels; without M 4:1.00(245), trunk 0.858)",
     ("walk", 3): "a hand + hip chain 1:0.57(143): the contact is wider than the edges departure G cuts; "
-                 "trunk 0.842",
+                 "trunk 0.842 (six pure chains, trunk 0.875, with contact_grow_ratio=1.5, off by default: "
+                 "test_wide_contact_is_cut_with_its_neighbourhood)",
     ("run", 3): "trunk 0.769: a leg chain stops at the knee (320 of 803 voxels; the thigh is thicker than the "
                 "calf's tube, so M does not continue it: 483 leg voxels stay in the trunk)",
 }
@@ -119,6 +120,20 @@ def test_hand_touching_a_hip_gives_an_arm_chain(shapes):
     # without the cut the hand grows into the hip (a mixed chain) and that arm has no chain
     off = shapes.purity_table(segment_nodes(idx, pts, SegmentParams(contact_edge_ratio=0)), lab)
     assert sorted(t[2] for t in off) != [1, 2, 3, 4, 5, 6], off
+
+
+def test_wide_contact_is_cut_with_its_neighbourhood(shapes):
+    # walk, random_subject(3): the hand lies against the hip over many voxels; departure G cuts the 4 strongest
+    # contact edges only and the hand + hip chain stays (1:0.57(143)); cutting also the edges next to them whose
+    # ratio exceeds 1.5 (contact_grow_ratio, off by default) separates the hand: six pure chains
+    idx, pts, lab = shapes.synth_body("walk", 0.02, 3)
+    before = shapes.purity_table(shapes.segment_body("walk", 0.02, 3), lab)
+    assert sorted(t[2] for t in before) != [1, 2, 3, 4, 5, 6], before
+    seg = segment_nodes(idx, pts, SegmentParams(contact_grow_ratio=1.5))
+    table = shapes.purity_table(seg, lab)
+    assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    for _, _, part, purity in table:
+        assert purity >= (0.95 if part in LIMBS else TRUNK_PURITY_FLOOR), table
 
 
 def test_leg_bent_at_the_knee_is_one_chain(shapes):
@@ -292,6 +307,9 @@ def test_local_thin_mask_on_a_rod_beside_a_slab():
     occ[((x - 18) ** 2 + (y - 10) ** 2 <= 4.5)[:, :, None] & (np.arange(20) >= 2)[None, None, :]] = True
     idx = np.argwhere(occ)
     thin = local_thin_mask(idx, 3.5)
+    from segment._segment import _node_depth
+
+    assert np.array_equal(thin, local_thin_mask(idx, 3.5, _node_depth(idx)))  # the depth given: the same mask
     assert thin[idx[:, 0] >= 16].all()  # the rod, including its contact layer
     middle = (idx[:, 0] >= 4) & (idx[:, 0] <= 13)
     assert thin[middle].mean() < 0.1  # only the slab's edges (not covered by a ball either) are thin
