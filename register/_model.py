@@ -236,9 +236,9 @@ class BodyModel:
         ``parts[0]`` is the root.
     joints : tuple of JointSpec
     up_cues, forward_cues : tuple of AxisCue
-        Up cues are summed (weighted); forward cues are tried in order and
-        the first that finds anything decides (see ``register._sides``). The
-        subject's left is ``up x forward``.
+        Up cues are summed (weighted); forward cues vote together, a
+        ``fallback`` cue only when no other found anything (see
+        ``register._sides``). The subject's left is ``up x forward``.
     description : str
     """
 
