@@ -82,6 +82,8 @@ def split_t_junctions(seg: Segmentation, params: RegisterParams):
     extent = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
     joined = {}
     for c in seg.end_graph.connections:
+        if np.isfinite(getattr(c, "side_arc_m", np.nan)):
+            continue  # a side join (segment's departure N) touches the chain's side: a T-junction may cut there
         for x, y in ((c.a, c.b), (c.b, c.a)):
             joined[(x, y.segment_id)] = max(joined.get((x, y.segment_id), 0.0), c.probability)
     cands = []
@@ -134,9 +136,13 @@ def split_t_junctions(seg: Segmentation, params: RegisterParams):
         # connections at the old end 1 now belong to piece b's end 1
         moved = []
         for c in conns:
+            if np.isfinite(getattr(c, "side_arc_m", np.nan)) and {c.a, c.b} & {other} \
+                    and sid in (c.a.segment_id, c.b.segment_id):
+                continue  # the side join of the end that cuts this chain: the cut replaces it
             ea = ChainEnd(new_id, 1) if c.a == ChainEnd(sid, 1) else c.a
             eb = ChainEnd(new_id, 1) if c.b == ChainEnd(sid, 1) else c.b
-            moved.append(EndConnection(ea, eb, c.probability, c.distance_world_m, c.distance_eig))
+            moved.append(EndConnection(ea, eb, c.probability, c.distance_world_m, c.distance_eig,
+                                       c.gap_world_m, getattr(c, "side_arc_m", np.nan)))
         conns = moved
         conns.append(EndConnection(ChainEnd(sid, 1), ChainEnd(new_id, 0), params.split_join_probability,
                                    0.0, 0.0))

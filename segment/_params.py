@@ -247,6 +247,14 @@ class SegmentParams:
     """... or closer than this many node spacings, whichever is larger."""
     end_sigma_fraction: float = 0.5
     """Probability exp(-(gap / sigma)^2 / 2) with sigma = end_sigma_fraction * threshold."""
+    side_join_voxels: float = 2.0
+    """A segment with no end-to-end join is joined where one of its end caps touches another segment's side: the
+    end point lies within this many node spacings (plus its own end thickness) of that segment's nodes (an arm
+    meeting the trunk at its side, below the trunk curve's end: run). The join goes to the other segment's end
+    nearer the touch point, with the end-to-end probability of the cap-to-nodes gap; 0 turns it off (departure N)."""
+    side_join_end_fraction: float = 0.4
+    """... only where the touch point (the point of the other segment's curve nearest the end) lies within this
+    fraction of that curve's length from one of its ends; farther in it is a T-junction, which register cuts."""
 
     def __post_init__(self) -> None:
         if self.connectivity not in (4, 8, 6, 18, 26):
@@ -278,6 +286,11 @@ class SegmentParams:
             )
         if self.strand_max_degree < 0:
             raise EigenbodyError(f"SegmentParams.strand_max_degree: expected >= 0, got {self.strand_max_degree}")
+        if self.side_join_voxels < 0 or not 0 <= self.side_join_end_fraction <= 0.5:
+            raise EigenbodyError(
+                f"SegmentParams.side_join_voxels, side_join_end_fraction: expected >= 0 and in [0, 0.5], got "
+                f"{self.side_join_voxels}, {self.side_join_end_fraction}"
+            )
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")
 

@@ -75,6 +75,13 @@ class EndConnection:
     ``docs/segment.md``); ``gap_world_m`` is the 3-D distance less the two
     chains' thicknesses at those ends (the gap between the end caps; 0 when
     they overlap), from which the probability is computed.
+
+    ``side_arc_m`` is NaN for a join of two end caps. For a side join (``a``'s
+    end cap touches ``b``'s nodes away from ``b``'s curve end: an arm meeting
+    the trunk at its side) it is the arc length (metres) along ``b``'s curve
+    from ``b``'s end ``b.end`` to the curve point nearest ``a``'s end;
+    ``gap_world_m`` is then the distance from ``a``'s end to ``b``'s nearest
+    node less ``a``'s end thickness.
     """
 
     a: ChainEnd
@@ -83,6 +90,7 @@ class EndConnection:
     distance_world_m: float
     distance_eig: float
     gap_world_m: float = float("nan")
+    side_arc_m: float = float("nan")
 
 
 @dataclass(frozen=True, eq=False)

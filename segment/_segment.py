@@ -286,7 +286,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     )
     for s in segments:
         site[s.nodes] = s.site_t
-    end_graph = build_end_graph(segments, n, spacing, p)
+    end_graph = build_end_graph(segments, n, spacing, p, points_world=pts)
     timings["segments"] = time.perf_counter() - t3
     timings["total"] = time.perf_counter() - t0
     report("done", 1.0)
@@ -807,7 +807,8 @@ def _nearest(P, Q, chunk=4096):
     return d, j
 
 
-def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParams | None = None) -> EndGraph:
+def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParams | None = None, *,
+                    points_world: np.ndarray | None = None) -> EndGraph:
     """The graph of chain ends (paper Section 2.3), measured in 3-D.
 
     The gap between two ends of different segments is their 3-D distance less
@@ -818,6 +819,14 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
     threshold``. The eigenspace distance (scaled by sqrt(n)) is recorded beside
     it.
 
+    With ``points_world``, a segment that no end-to-end join reaches gets a
+    side join (departure N): where one of its end points lies within
+    ``side_join_voxels`` spacings plus its end thickness of another segment's
+    nodes, and the point of that segment's curve nearest it is within
+    ``side_join_end_fraction`` of the curve's length from an end, it is joined
+    to that end (gap: the distance to the nearest node less its end thickness;
+    ``side_arc_m`` records where along the curve it touches).
+
     Parameters
     ----------
     segments : sequence of Segment
@@ -826,6 +835,9 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
     spacing : float
         Node spacing (metres for voxels).
     params : SegmentParams, optional
+    points_world : (n_nodes, k) float64, optional
+        Node positions (the frame of the segments' curves); without them no
+        side joins are made.
 
     Returns
     -------
@@ -855,8 +867,56 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
             de = float(np.linalg.norm(A.ends_eig[ea] - B.ends_eig[eb]) * np.sqrt(n_nodes))
             conns.append(EndConnection(ChainEnd(sa, ea), ChainEnd(sb, eb), float(np.exp(-0.5 * (gap / sigma) ** 2)),
                                        dw, de, gap))
+    if points_world is not None and p.side_join_voxels > 0:
+        conns += _side_joins(segments, conns, np.asarray(points_world, np.float64), n_nodes, spacing, p, thr,
+                             sigma, radius)
     conns.sort(key=lambda c: -c.probability)
     return EndGraph(tuple(conns), tuple(s.seg_type == 2 for s in segments))
+
+
+def _side_joins(segments, conns, pts, n_nodes, spacing, p: SegmentParams, thr, sigma, radius) -> list:
+    """Departure N: join each segment no connection reaches where an end cap touches another segment's side."""
+    from scipy.spatial import cKDTree
+
+    joined = {c.a.segment_id for c in conns} | {c.b.segment_id for c in conns}
+    trees = {}
+    out = []
+    for A in segments:
+        if A.segment_id in joined or A.nodes.size == 0:
+            continue
+        best = None
+        for ea in (0, 1):
+            q = np.asarray(A.ends_world[ea], np.float64)
+            for B in segments:
+                if B.segment_id == A.segment_id or B.nodes.size == 0:
+                    continue
+                if B.segment_id not in trees:
+                    trees[B.segment_id] = cKDTree(pts[B.nodes])
+                dv = float(trees[B.segment_id].query(q)[0])
+                gap = max(0.0, dv - radius(A, ea))
+                if gap > p.side_join_voxels * spacing or gap >= thr:
+                    continue
+                c = np.asarray(B.curve_world, np.float64)
+                L = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c, axis=0), axis=1))])
+                if len(c) < 2 or not L[-1] > 0:
+                    continue
+                Lf = np.linspace(0.0, L[-1], 256)
+                cf = np.stack([np.interp(Lf, L, c[:, k]) for k in range(c.shape[1])], axis=1)
+                arc = float(Lf[int(np.argmin(np.linalg.norm(cf - q, axis=1)))])
+                eb = 0 if arc <= L[-1] / 2 else 1
+                arc_end = arc if eb == 0 else float(L[-1]) - arc
+                if arc_end > p.side_join_end_fraction * L[-1]:
+                    continue  # the middle of B: a T-junction (register cuts B there)
+                if best is None or gap < best[0]:
+                    best = (gap, ea, B, eb, arc_end, dv)
+        if best is None:
+            continue
+        gap, ea, B, eb, arc_end, dv = best
+        de = float(np.linalg.norm(A.ends_eig[ea] - B.ends_eig[eb]) * np.sqrt(n_nodes))
+        dw = float(np.linalg.norm(A.ends_world[ea] - B.ends_world[eb]))
+        out.append(EndConnection(ChainEnd(A.segment_id, ea), ChainEnd(B.segment_id, eb),
+                                 float(np.exp(-0.5 * (gap / sigma) ** 2)), dw, de, gap, arc_end))
+    return out
 
 
 def _trim_splitting_chains(W, segid, site, types, n_grown, min_size, max_fraction, step_fraction,

@@ -54,14 +54,11 @@ def test_paper_2d_example(shapes):
 
 # Open poses x subjects (None: synth.default_subject(); 1-3: synth.random_subject) where the test does
 # not hold yet, with the figures measured at 2 cm (label:purity(size); 1 trunk, 2 head, 3/4 arms, 5/6 legs;
-# docs/segment.md, "Every open pose, four subjects" and "M"). Walk and run hold for the default subject and
-# subject 2 since departure M (extend_chains) continues the hanging arms' chains along the upper arm lying
-# against the trunk (walk, default: trunk 0.838 -> 0.876; walk, 2: 0.819 -> 0.873; run, default: 0.844 -> 0.879,
-# but its end graph misses a join)
+# docs/segment.md, "Every open pose, four subjects", "M" and "N"). Walk for the default subject and subject 2
+# holds since departure M (extend_chains) continues the hanging arms' chains along the upper arm lying
+# against the trunk (walk, default: trunk 0.838 -> 0.876; walk, 2: 0.819 -> 0.873; run, default: 0.844 -> 0.879);
+# run, default, since departure N (side_join_voxels) also joins its arm that meets the trunk at its side
 _OPEN_FAILS = {
-    ("run", None): "six pure chains (trunk 0.879, limbs 0.99-1.00), but arm 3's shoulder end has no end-graph "
-                   "join: the trunk's curve (its Fiedler vector) ends at the other shoulder, a gap of 0.26 m "
-                   "(> 0.10 m); the same without M",
     ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder by two "
                    "layers, where the body's depth is what the arm's tube explains (docs/segment.md, H)",
     ("a_pose", 2): "arms 0.93 (shoulder overshoot, as t_pose)",
@@ -107,6 +104,28 @@ def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
         assert 0.15 < s.length_m < 1.2 and 0.0 < s.mean_thickness_m < (0.1 if part in LIMBS else 0.15)
         assert s.curve_world.shape == (SegmentParams().curve_samples, 3)
         assert np.all(np.diff(s.site_t) >= 0)
+
+
+def test_arm_meeting_the_trunk_at_its_side_is_joined(shapes):
+    # run, default subject: the trunk's curve ends at one shoulder, so the other arm's shoulder end is 0.36 m
+    # from the nearest trunk curve end (end-cap gap 0.26 m > 0.10 m) but 0.05 m from the trunk's voxels, 0.21 m
+    # along its curve from that end: departure N (side_join_voxels) joins it to that end
+    idx, pts, lab = shapes.synth_body("run")
+    seg = shapes.segment_body("run")
+    part = {s.segment_id: int(np.bincount(lab[s.nodes]).argmax()) for s in seg.segments}
+    side = [c for c in seg.end_graph.connections if np.isfinite(c.side_arc_m)]
+    assert len(side) == 1, side
+    c = side[0]
+    assert part[c.a.segment_id] == 3 and part[c.b.segment_id] == 1, (c, part)
+    assert c.probability > 0.5 and c.gap_world_m < 0.04 and 0.1 < c.side_arc_m < 0.3, c
+    # the join is at the arm's attached (shoulder) end: its hand end is the lower one
+    arm = seg.segments[c.a.segment_id]
+    assert arm.ends_world[c.a.end][2] > arm.ends_world[1 - c.a.end][2]
+    # without it that arm is joined to nothing
+    off = segment_nodes(idx, pts, SegmentParams(side_join_voxels=0))
+    arm_off = [s.segment_id for s in off.segments if np.bincount(lab[s.nodes]).argmax() == 3]
+    assert len(arm_off) == 1
+    assert not any(arm_off[0] in (k.a.segment_id, k.b.segment_id) for k in off.end_graph.connections)
 
 
 def test_hand_touching_a_hip_gives_an_arm_chain(shapes):
