@@ -84,6 +84,20 @@ def plot_eigenspace(seg, path, dims=None, labels=None, max_points: int = 20000, 
     return path
 
 
+def _join_points(seg, conn):
+    """(2, k) the two points an end-graph join links: end to end, or an end to the touched point of a side."""
+    a = np.asarray(seg.segments[conn.a.segment_id].ends_world[conn.a.end], np.float64)
+    B = seg.segments[conn.b.segment_id]
+    b = np.asarray(B.ends_world[conn.b.end], np.float64)
+    arc = getattr(conn, "side_arc_m", np.nan)
+    if np.isfinite(arc):
+        c = np.asarray(B.curve_world, np.float64)
+        c = c if conn.b.end == 0 else c[::-1]
+        L = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(c, axis=0), axis=1))])
+        b = np.array([np.interp(arc, L, c[:, k]) for k in range(c.shape[1])])
+    return np.stack([a, b])
+
+
 def plot_segments_3d(seg, path, labels=None, max_points: int = 30000, title: str | None = None,
                      views=((15, -90), (15, 0), (70, -60)), dpi: int = 80) -> str:
     """Voxels (or pixels) coloured by segment, with each segment's skeleton curve.
@@ -123,6 +137,8 @@ def plot_segments_3d(seg, path, labels=None, max_points: int = 30000, title: str
             m = s.curve_world[len(s.curve_world) // 2]
             ax.text(m[0], m[1], str(s.segment_id), fontsize=9, color="k",
                     bbox=dict(fc=segcols[s.segment_id + 1], alpha=0.7, lw=0))
+        for conn in seg.end_graph.connections:
+            ax.plot(*_join_points(seg, conn).T, "r--", lw=1.5, alpha=max(0.2, conn.probability))
         ax.set_aspect("equal")
         axes = [ax]
     else:
@@ -137,9 +153,7 @@ def plot_segments_3d(seg, path, labels=None, max_points: int = 30000, title: str
                 ax.plot(*s.curve_world.T, "k-", lw=2)
                 ax.scatter(*s.ends_world.T, c="k", s=12)
             for conn in seg.end_graph.connections:
-                a = seg.segments[conn.a.segment_id].ends_world[conn.a.end]
-                b = seg.segments[conn.b.segment_id].ends_world[conn.b.end]
-                ax.plot(*np.c_[a, b], "r--", lw=1, alpha=max(0.2, conn.probability))
+                ax.plot(*_join_points(seg, conn).T, "r--", lw=1, alpha=max(0.2, conn.probability))
             ax.view_init(elev=el, azim=az)
             for f, m in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid, strict=True):
                 f(m - span, m + span)

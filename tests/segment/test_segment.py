@@ -40,16 +40,26 @@ def test_paper_2d_example(shapes):
         sid, size, _, purity = mine[0]
         assert purity >= 0.95 and seg.segments[sid].seg_type == 1
         assert size >= 0.8 * np.sum(lab == part)
-    # the loop-back is grown from its middle as one Type 2 segment (both ends
-    # attached) holding most of it; its pieces are pure
+    # the loop-back is grown from its middle as one Type 2 segment (both ends attached): growing stops 80
+    # pixels short of one root (325 of 435), that piece is grown as a Type 1 chain of its own, and departure I
+    # (merge_broken_chains) joins the two: one pure segment of 405 pixels; the other 30 are in the trunk
     loop = [t for t in table if t[2] == 5]
-    assert loop and all(t[3] >= 0.95 for t in loop), table
-    main = max(loop, key=lambda t: t[1])
-    assert seg.segments[main[0]].seg_type == 2 and main[1] >= 0.6 * np.sum(lab == 5), table
+    assert len(loop) == 1, table
+    sid, size, _, purity = loop[0]
+    assert seg.segments[sid].seg_type == 2 and purity >= 0.99 and size >= 0.9 * np.sum(lab == 5), table
+    assert len(seg.info["merged_chains"]) == 1, seg.info["merged_chains"]
     # the trunk is the remainder
     trunk = [t for t in table if t[2] == 1]
-    assert len(trunk) == 1 and trunk[0][3] >= 0.9
+    assert len(seg.segments) == 5 and len(trunk) == 1 and trunk[0][3] >= 0.95, table
     assert seg.end_graph.breakable == tuple(s.seg_type == 2 for s in seg.segments)
+    # every limb meets the trunk: the leg at the trunk's curve end, the arms and the loop-back at its side
+    # (departure N: without it only the leg is joined)
+    t = trunk[0][0]
+    for part in (2, 3, 4, 5):
+        s_ = next(r[0] for r in table if r[2] == part)
+        c = [c for c in seg.end_graph.connections if {c.a.segment_id, c.b.segment_id} == {s_, t}]
+        assert len(c) == 1 and c[0].probability > 0.9, (part, c)
+        assert np.isfinite(c[0].side_arc_m) == (part != 4), (part, c)
 
 
 # Open poses x subjects (None: synth.default_subject(); 1-3: synth.random_subject) where the test does
