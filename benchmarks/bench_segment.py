@@ -30,11 +30,12 @@ One BLAS thread for every method. Then the whole segmentation
 (``segment_nodes``) of bodies at 2 cm voxels, with its time split and the
 purity of each chain against synth's labels.
 
-    python benchmarks/bench_segment.py            # 20k, 60k, 200k and the 2 cm bodies (~15 min)
-    python benchmarks/bench_segment.py --baseline-max 60000   # no 200k baselines (~2 min)
+    python benchmarks/bench_segment.py            # 20k, 60k, 200k and the 2 cm bodies (~25 min)
+    python benchmarks/bench_segment.py --baseline-max 60000   # no 200k baselines (~5 min)
     python benchmarks/bench_segment.py --quick    # 20k and 60k only, fewer poses
     python benchmarks/bench_segment.py --open-cases [--set contact_edge_ratio=0 merge_broken_chains=False]
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
+    python benchmarks/bench_segment.py --quick --sizes --body-voxel-m 0.0144   # 2 cm bodies -> ~20k voxels
 """
 
 from __future__ import annotations
@@ -276,10 +277,10 @@ def _speed_table(rows) -> None:
             print(line + f" {r['repeats']} | {r['load'][0]:.1f}-{r['load'][1]:.1f} |", flush=True)
 
 
-def bench_bodies(poses, repeats: int):
+def bench_bodies(poses, repeats: int, voxel_size_m: float = 0.02):
     rows = []
     for pose in poses:
-        idx, pts, lab = body_nodes(pose, 0.02)
+        idx, pts, lab = body_nodes(pose, voxel_size_m)
         best = None
         for _ in range(repeats):
             seg, t = timed(segment_nodes, idx, pts)
@@ -450,7 +451,7 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", type=int, nargs="*", default=None, help="target voxel counts")
     ap.add_argument("--no-baselines", action="store_true", help="skip scipy eigsh and scikit-learn")
     ap.add_argument("--baseline-max", type=int, default=None, metavar="VOXELS",
-                    help="run the baselines only at target sizes up to this (e.g. 60000 skips the ~10-minute 200k ones)")
+                    help="run the baselines only at target sizes up to this (e.g. 60000 skips the 200k ones, ~20 min)")
     ap.add_argument("--best-of", type=int, default=3,
                     help="every timed eigen solve (every method) is the best of this many calls below 100k voxels"
                          " (one call at 200k, where a baseline call takes 2-3 min)")
@@ -458,6 +459,8 @@ def main(argv=None) -> int:
                     help="the second target residual (relative to lambda_d), one the baselines reach")
     ap.add_argument("--repeats", type=int, default=2, help="repeats of the whole segmentation (best kept)")
     ap.add_argument("--dims", type=int, default=SegmentParams().n_dims)
+    ap.add_argument("--body-voxel-m", type=float, default=0.02,
+                    help="voxel size of the whole-segmentation bodies (0.0144 gives ~20k voxels)")
     ap.add_argument("--figures", metavar="DIR", help="write the docs/segment.md pictures and the before/after table")
     ap.add_argument("--contact", metavar="DIR", nargs="?", const="",
                     help="every synth pose with the thin-part split off and on (and its pictures into DIR)")
@@ -491,14 +494,16 @@ def main(argv=None) -> int:
         for t, (s, res, solver, it, ok) in rows[-1]["ours"].items():
             print(f"    {'ours':>17} residual_tol {t:.0e}: {s:7.2f} s, residual {res:.1e} ({solver}, {it} iterations"
                   f"{'' if ok else ', NOT converged'})", flush=True)
-    _speed_table(rows)
+    if rows:
+        _speed_table(rows)
     print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
     poses = ["t_pose", "star", "hands_on_hips"] if args.quick else [
         "t_pose", "a_pose", "star", "reach_up", "walk", "run", "hands_on_hips", "arms_at_sides", "arms_crossed"]
-    print("\nwhole segmentation at 2 cm voxels (best of repeats); purity = majority-label fraction per chain")
+    print(f"\nwhole segmentation at {100 * args.body_voxel_m:g} cm voxels (best of repeats); purity = majority-label "
+          "fraction per chain")
     print(f"{'pose':>14} {'voxels':>7} {'total s':>8} {'graph':>6} {'eigen':>6} {'grow':>6} {'seg s':>6} {'segs':>5}"
           "  chains (label:purity; 1 trunk 2 head 3/4 arms 5/6 legs)")
-    for pose, n, t, tm, ns, pur in bench_bodies(poses, args.repeats):
+    for pose, n, t, tm, ns, pur in bench_bodies(poses, args.repeats, args.body_voxel_m):
         chains = " ".join(f"{lab}:{p:.3f}" for lab, p in pur)
         print(f"{pose:>14} {n:7d} {t:8.2f} {tm['graph']:6.2f} {tm['eigenmap']:6.2f} {tm['grow']:6.2f} "
               f"{tm['segments']:6.2f} {ns:5d}  {chains}", flush=True)
