@@ -35,7 +35,7 @@ purity of each chain against synth's labels.
     python benchmarks/bench_segment.py --quick    # 20k and 60k only, fewer poses
     python benchmarks/bench_segment.py --open-cases [--set contact_edge_ratio=0 merge_broken_chains=False]
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
-    python benchmarks/bench_segment.py --quick --sizes --body-voxel-m 0.0144   # 2 cm bodies -> ~20k voxels
+    python benchmarks/bench_segment.py --quick --sizes --body-voxel-m 0.0144   # bodies at 1.44 cm (~20k voxels), no eigen table
 """
 
 from __future__ import annotations
