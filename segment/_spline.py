@@ -10,11 +10,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import make_smoothing_spline
+from scipy.interpolate import BSpline, make_smoothing_spline
+from scipy.linalg import get_lapack_funcs
 
 from ._params import SegmentParams
 
 __all__ = ["GrownChain", "grow_chains", "fit_curve"]
+
+_GBSV = get_lapack_funcs(("gbsv",), (np.zeros((1, 1)),))[0]  # float64 banded solve
 
 
 @dataclass
@@ -51,15 +54,105 @@ def fit_curve(t: np.ndarray, X: np.ndarray, n_bins: int, lam: float | None = Non
     Xb = np.add.reduceat(Xs, starts, axis=0) / wb[:, None]
     t_lo, t_span = tb[0], max(tb[-1] - tb[0], 1e-300)
     tb = (tb - t_lo) / t_span
-    keep = np.r_[True, np.diff(tb) > 1e-9 * max(1.0, abs(tb[-1] - tb[0]))]
+    keep = np.concatenate(([True], np.diff(tb) > 1e-9 * max(1.0, abs(tb[-1] - tb[0]))))
     tb, Xb, wb = tb[keep], Xb[keep], wb[keep]
     if tb.size < 5:
         return None
     try:
-        spl = make_smoothing_spline(tb, Xb, w=wb / wb.mean(), lam=lam)
+        if lam is None:
+            spl = make_smoothing_spline(tb, Xb, w=wb / wb.mean(), lam=lam)
+        else:
+            spl = _smoothing_spline(tb, Xb, wb / wb.mean(), lam)
     except (ValueError, np.linalg.LinAlgError):
         return None
     return _Curve(spl, t_lo, t_span)
+
+
+def _divided_diff_coeffs(X):
+    """(m, k) coefficients of the divided differences of each row of X (m, k).
+
+    The products are taken in the order of scipy's ``_coeff_of_divided_diff``
+    loop, so each row matches it bit for bit.
+    """
+    k = X.shape[1]
+    out = np.empty(X.shape)
+    for i in range(k):
+        pp = None
+        for j in range(k):
+            if j != i:
+                f = X[:, i] - X[:, j]
+                pp = f if pp is None else pp * f
+        out[:, i] = 1.0 / pp
+    return out
+
+
+def _smoothing_spline(x, y, w, lam: float):
+    """``scipy.interpolate.make_smoothing_spline(x, y, w=w, lam=lam)`` for a given ``lam``, without its Python loops.
+
+    The same arithmetic in the same order (coefficients bit-identical to
+    scipy 1.17's on random inputs and on every fit of the open-pose
+    segmentations): the B-spline
+    design matrix read densely instead of by sparse indexing, and the
+    penalty's divided-difference coefficients computed for all windows at
+    once. ``make_smoothing_spline`` spends most of a 24-point fit in those
+    two loops; spline growing fits hundreds of such splines.
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    y = np.ascontiguousarray(y, dtype=float)
+    w = np.ascontiguousarray(w)
+    if np.any(x[1:] - x[:-1] <= 0):
+        raise ValueError("x should be an ascending array")
+    if np.any(w <= 0):
+        raise ValueError("Invalid vector of weights")
+    n = x.shape[0]
+    if n <= 4:
+        raise ValueError("x and y length must be at least 5")
+    t = np.concatenate((np.full(3, x[0]), x, np.full(3, x[-1])))
+    y_shape1 = y.shape[1:]
+    if y_shape1 != ():
+        y = y.reshape((n, -1))
+    Xb = BSpline.design_matrix(x, t, 3).toarray()
+    X = np.zeros((5, n))
+    r = np.arange(n - 4)
+    for i in range(1, 4):
+        X[i, 2:-2] = Xb[i + r, 3 + r]
+    X[1, 1] = Xb[0, 0]
+    X[2, :2] = ((x[2] + x[1] - 2 * x[0]) * Xb[0, 0], Xb[1, 1] + Xb[1, 2])
+    X[3, :2] = ((x[2] - x[0]) * Xb[1, 1], Xb[2, 2])
+    X[1, -2:] = (Xb[-3, -3], (x[-1] - x[-3]) * Xb[-2, -2])
+    X[2, -2:] = (Xb[-2, -3] + Xb[-2, -2], (2 * x[-1] - x[-2] - x[-3]) * Xb[-1, -1])
+    X[3, -2] = Xb[-1, -1]
+    wE = np.zeros((5, n))
+    e3 = _divided_diff_coeffs(np.array([x[:3], x[-3:]]))
+    e4 = _divided_diff_coeffs(np.array([x[:4], x[-4:]]))
+    wE[2:, 0] = e3[0] / w[:3]
+    wE[1:, 1] = e4[0] / w[:4]
+    j = np.arange(2, n - 2)
+    win = j[:, None] + np.arange(-2, 3)[None, :]
+    wE[:, 2 : n - 2] = ((x[j + 2] - x[j - 2])[:, None] * _divided_diff_coeffs(x[win]) / w[win]).T
+    wE[:-1, -2] = -e4[1] / w[-4:]
+    wE[:-2, -1] = e3[1] / w[-3:]
+    wE *= 6
+    # scipy's solve_banded((2, 2), X + lam * wE, y), its checks kept: LAPACK gbsv
+    A = X + lam * wE
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(y))):
+        raise ValueError("array must not contain infs or NaNs")
+    ab = np.zeros((7, n))
+    ab[2:] = A
+    _, _, c, info = _GBSV(2, 2, ab, y, overwrite_ab=True, overwrite_b=False)
+    if info > 0:
+        raise np.linalg.LinAlgError("singular matrix")
+    if info < 0:
+        raise ValueError(f"illegal value in {-info}-th argument of internal gbsv")
+    c = c.reshape((c.shape[0], *y_shape1))
+    c0, c1 = c[0:1, ...], c[1:2, ...]
+    cm0, cm1 = c[-1:-2:-1, ...], c[-2:-3:-1, ...]
+    c_ = np.concatenate((c0 * (t[5] + t[4] - 2 * t[3]) + c1,
+                         c0 * (t[5] - t[3]) + c1,
+                         c[1:-1, ...],
+                         cm0 * (t[-4] - t[-6]) + cm1,
+                         cm0 * (2 * t[-4] - t[-5] - t[-6]) + cm1))
+    return BSpline.construct_fast(t, c_, 3, axis=0)
 
 
 class _Curve:
@@ -145,9 +238,21 @@ def _start_directions(Z, x0_node, cluster, p: SegmentParams):
 
 def _mark_neighbours(W, nodes, mask):
     """Set mask at the graph neighbours of ``nodes`` (W csr)."""
-    ptr, ind = W.indptr, W.indices
-    for i in nodes:
-        mask[ind[ptr[i] : ptr[i + 1]]] = True
+    ind = _neighbours(W, nodes)
+    mask[ind] = True
+    return ind
+
+
+def _neighbours(W, nodes):
+    """Column indices of the csr rows ``nodes`` of W, concatenated (with repeats)."""
+    nodes = np.asarray(nodes, np.int64)
+    starts = W.indptr[nodes]
+    lens = W.indptr[nodes + 1] - starts
+    total = int(lens.sum())
+    if total == 0:
+        return np.zeros(0, W.indices.dtype)
+    offs = np.repeat(starts - (np.cumsum(lens) - lens), lens)
+    return W.indices[offs + np.arange(total)]
 
 
 def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: GrownChain):
@@ -160,7 +265,9 @@ def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: Gr
     taken[x0_node] = True
     frontier = np.zeros(Z.shape[0], bool)
     if W is not None:
-        _mark_neighbours(W, np.r_[x0_node, seed_nodes], frontier)
+        _mark_neighbours(W, np.concatenate(([x0_node], np.asarray(seed_nodes, np.int64))), frontier)
+    # the candidate pool (free, not taken, on the frontier when W is given), kept up to date
+    pool = free & ~taken & frontier if W is not None else free & ~taken
     u = u0
     anchor = x0
     tau = 0.0
@@ -195,7 +302,7 @@ def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: Gr
                 u = _unit(ut)
                 rec.directions.append(u)
         # candidates: the free nodes nearest the growing end
-        cand_pool = np.flatnonzero(free & ~taken & frontier) if W is not None else np.flatnonzero(free & ~taken)
+        cand_pool = np.flatnonzero(pool)
         if cand_pool.size == 0:
             rec.stop_reasons.append("no free nodes left")
             break
@@ -205,8 +312,8 @@ def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: Gr
         t_new = tau + (Z[sel] - anchor) @ u
         # end error: residual of the new nodes from the spline refitted with them
         if p.end_error_mode == "refit":
-            t_try = np.r_[t_cat[win], t_new]
-            n_try = np.r_[n_cat[win], sel]
+            t_try = np.concatenate((t_cat[win], t_new))
+            n_try = np.concatenate((n_cat[win], sel))
             spl2 = fit_curve(t_try, Z[n_try], p.spline_knots, p.smoothing_lam)
         else:
             spl2 = spl
@@ -230,8 +337,10 @@ def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: Gr
         if p.end_error_mode == "refit" and spl2 is not None:
             spl_next = spl2
         taken[sel] = True
+        pool[sel] = False
         if W is not None:
-            _mark_neighbours(W, sel, frontier)
+            nb = _mark_neighbours(W, sel, frontier)
+            pool[nb] = free[nb] & ~taken[nb]
     # trim the onset of the junction: trailing steps whose error already rose
     # above end_trim_fraction * threshold (the first entry holds the seeds)
     base = float(np.median(step_err)) if step_err else 0.0
