@@ -93,11 +93,24 @@ def _solve_arpack(L, B, d, tol, seed):
     return vals[order], vecs[:, order], 0
 
 
-def _amg_preconditioner(L, shift):
+def _amg_preconditioner(L, shift, seed: int = 0):
+    """pyamg smoothed-aggregation hierarchy of ``L + shift I``, the same on every call.
+
+    pyamg estimates the spectral radius that scales its prolongation smoother
+    from an unseeded ``np.random.rand`` start, so without a seed the
+    hierarchy (and LOBPCG's result, by ~1e-9 on its vectors) changed from
+    call to call. The global numpy RNG is seeded for the build and restored
+    after it.
+    """
     import pyamg
 
     A = (L + shift * sp.identity(L.shape[0], format="csr")).tocsr()
-    ml = pyamg.smoothed_aggregation_solver(A, max_coarse=max(10, min(500, A.shape[0] // 8)))
+    state = np.random.get_state()  # noqa: NPY002 - pyamg draws from the legacy global RNG
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        ml = pyamg.smoothed_aggregation_solver(A, max_coarse=max(10, min(500, A.shape[0] // 8)))
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
     return ml
 
 
@@ -128,7 +141,7 @@ def _solve_lobpcg(L, B, d, params):
     n = L.shape[0]
     m = min(d + params.extra_vectors, n - B.shape[1] - 1)
     shift = params.amg_shift * float(L.diagonal().max())
-    ml = _amg_preconditioner(L, shift)
+    ml = _amg_preconditioner(L, shift, params.seed)
     M = ml.aspreconditioner(cycle="V")
     mu, Xc = _coarse_problem(L, ml, B, m, params.seed)
     # LOBPCG's tol is absolute on residual norms: aim below the acceptance

@@ -18,6 +18,25 @@ from ._params import SegmentParams
 __all__ = ["GrownChain", "grow_chains", "fit_curve"]
 
 _GBSV = get_lapack_funcs(("gbsv",), (np.zeros((1, 1)),))[0]  # float64 banded solve
+try:  # the routine behind BSpline.design_matrix (private; the public call is the fallback)
+    from scipy.interpolate._dierckx import data_matrix as _data_matrix
+except ImportError:  # pragma: no cover - another scipy layout
+    _data_matrix = None
+
+
+def _design_matrix(x, t):
+    """(n, n + 2) dense cubic B-spline design matrix: ``BSpline.design_matrix(x, t, 3).toarray()``."""
+    n = x.shape[0]
+    if _data_matrix is not None:
+        try:
+            data, offsets, _ = _data_matrix(x, t, 3, np.ones_like(x), False)
+        except (TypeError, ValueError):  # pragma: no cover - another signature
+            pass
+        else:
+            out = np.zeros((n, t.shape[0] - 4))
+            out[np.arange(n)[:, None], np.asarray(offsets, np.int64)[:, None] + np.arange(4)] = data
+            return out
+    return BSpline.design_matrix(x, t, 3).toarray()
 
 
 @dataclass
@@ -86,6 +105,18 @@ def _divided_diff_coeffs(X):
     return out
 
 
+def _divided_diff_list(x):
+    """``_divided_diff_coeffs`` of one short list of floats (Python floats: the same IEEE arithmetic)."""
+    out = []
+    for i, xi in enumerate(x):
+        pp = 1.0
+        for j, xj in enumerate(x):
+            if j != i:
+                pp *= xi - xj
+        out.append(1.0 / pp)
+    return out
+
+
 def _smoothing_spline(x, y, w, lam: float):
     """``scipy.interpolate.make_smoothing_spline(x, y, w=w, lam=lam)`` for a given ``lam``, without its Python loops.
 
@@ -111,7 +142,7 @@ def _smoothing_spline(x, y, w, lam: float):
     y_shape1 = y.shape[1:]
     if y_shape1 != ():
         y = y.reshape((n, -1))
-    Xb = BSpline.design_matrix(x, t, 3).toarray()
+    Xb = _design_matrix(x, t)
     X = np.zeros((5, n))
     r = np.arange(n - 4)
     for i in range(1, 4):
@@ -123,15 +154,16 @@ def _smoothing_spline(x, y, w, lam: float):
     X[2, -2:] = (Xb[-2, -3] + Xb[-2, -2], (2 * x[-1] - x[-2] - x[-3]) * Xb[-1, -1])
     X[3, -2] = Xb[-1, -1]
     wE = np.zeros((5, n))
-    e3 = _divided_diff_coeffs(np.array([x[:3], x[-3:]]))
-    e4 = _divided_diff_coeffs(np.array([x[:4], x[-4:]]))
-    wE[2:, 0] = e3[0] / w[:3]
-    wE[1:, 1] = e4[0] / w[:4]
+    xl = x.tolist()
+    e3 = (_divided_diff_list(xl[:3]), _divided_diff_list(xl[-3:]))
+    e4 = (_divided_diff_list(xl[:4]), _divided_diff_list(xl[-4:]))
+    wE[2:, 0] = np.array(e3[0]) / w[:3]
+    wE[1:, 1] = np.array(e4[0]) / w[:4]
     j = np.arange(2, n - 2)
     win = j[:, None] + np.arange(-2, 3)[None, :]
     wE[:, 2 : n - 2] = ((x[j + 2] - x[j - 2])[:, None] * _divided_diff_coeffs(x[win]) / w[win]).T
-    wE[:-1, -2] = -e4[1] / w[-4:]
-    wE[:-2, -1] = e3[1] / w[-3:]
+    wE[:-1, -2] = -np.array(e4[1]) / w[-4:]
+    wE[:-2, -1] = np.array(e3[1]) / w[-3:]
     wE *= 6
     # scipy's solve_banded((2, 2), X + lam * wE, y), its checks kept: LAPACK gbsv
     A = X + lam * wE
