@@ -93,6 +93,27 @@ class RegisterParams:
     split_join_probability: float = 0.95
     """Connection probability between the two pieces of a cut chain."""
 
+    free_end_cut_ratio: float = 0.13
+    """A Type 2 segment (a loop-back) with a free end, no end-graph join of p
+    >= ``merge_min_probability`` at it, is also cut this times the
+    segmentation's extent from that end (0 turns it off; only segments at
+    least twice that long). A hand held on the head makes one Type 2 segment
+    of the upper trunk, the arm and the head: the cut offers a head-length
+    piece at its top; the pieces are joined by ``split_join_probability``, so
+    the uncut chain stays a candidate."""
+
+    free_end_cut_min_thickness_ratio: float = 0.6
+    """... only a segment at least this times as thick (mean thickness) as the
+    thickest segment: the trunk's loop-back, not a limb's."""
+
+    interior_attach_factor: float = 0.3
+    """A part may also attach at a join inside the root's chain (a trunk merged
+    from pieces): the join counts as an attachment point of the junction at
+    the nearer end of the root's chain (by arc length), its probabilities
+    times this (0 turns it off). An arm hanging at the side whose upper end
+    the trunk's segment swallowed meets the trunk where segment's trunk was
+    cut, below the trunk chain's end."""
+
     max_candidates: int = 50
     """Most candidates listed (the best ones). Once the list is full, the search
     prunes every branch that cannot beat the last of them, so a larger list

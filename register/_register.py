@@ -46,7 +46,7 @@ from ._params import RegisterParams
 from ._records import Candidate, Registration
 from ._refine import refine_junction_labels
 from ._sides import decide_sides
-from ._split import repair_curves, split_t_junctions
+from ._split import cut_free_ends, repair_curves, split_t_junctions
 
 __all__ = ["register"]
 
@@ -392,7 +392,9 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
         else:
             found = {}
             for m in key[1]:
+                f_m = interior_factor if m in interior else 1.0
                 for other, pc in by_end.get(m, ()):
+                    pc = pc * f_m
                     for ck, o in chains_at.get(other, ()):
                         if chains[ck].max_turn_deg > params.merge_max_turn_deg:
                             continue  # a limb does not double back on itself
@@ -406,6 +408,25 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
         return got
 
     masks = [sum(1 << sg for sg in scorer.chain_segs[c.key]) for c in chains]
+
+    # interior attachment (interior_attach_factor): the joins inside the root's chain, each
+    # an extra attachment point of the junction at the nearer chain end (by arc length)
+    interior: set[int] = set()
+    interior_factor = params.interior_attach_factor
+
+    def interior_points(ck: int, o: int, spec) -> list[tuple[str, int]]:
+        if interior_factor <= 0 or not chains[ck].joins:
+            return []
+        lens = [scorer.seg_len[sg] for sg, _rev in chains[ck].pieces]
+        total = sum(lens)
+        out = []
+        for k, (x, y) in enumerate(scorer.chain_joins[ck]):
+            arc0 = sum(lens[: k + 1])
+            from_prox = arc0 if o == 0 else total - arc0
+            j = spec.proximal_junction if from_prox < 0.5 * total else spec.distal_junction
+            if j is not None:
+                out += [(j, x), (j, y)]
+        return out
 
     def future(i: int, used: int, at_junction: dict) -> float:
         """Upper bound (log) of the factors parts order[i:] can still contribute."""
@@ -523,14 +544,19 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
                 if j is not None:
                     at_junction.setdefault(j, []).append(e)
                     added.append(j)
+            if i == 0:
+                for j, e in interior_points(ck, o, spec):
+                    at_junction.setdefault(j, []).append(e)
+                    interior.add(e)
+                    added.append(j)
             jof.update(new_ends)
             rec(i + 1, assigned, attach, used | masks[ck],
                 used_cost + (chain_save[ck] if seg_cost is not None else 0.0), at_junction,
                 bound + value + contact)
             for e in new_ends:
                 del jof[e]
-            for j in added:
-                at_junction[j].pop()
+            for j in reversed(added):
+                interior.discard(at_junction[j].pop())
                 if not at_junction[j]:
                     del at_junction[j]
             del assigned[name]
@@ -614,6 +640,9 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
 
     seg, repair_notes = repair_curves(seg)
     seg, split_origin, split_notes = split_t_junctions(seg, params)
+    seg, cut_origin, cut_notes = cut_free_ends(seg, params)
+    split_origin = [split_origin[o] for o in cut_origin]
+    split_notes = split_notes + cut_notes
     if repair_notes:
         info["repaired_segmentation"] = seg
     info["split_from"] = split_origin

@@ -22,7 +22,7 @@ from segment import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 
 from ._params import RegisterParams
 
-__all__ = ["split_t_junctions", "repair_curves"]
+__all__ = ["split_t_junctions", "cut_free_ends", "repair_curves"]
 
 
 def _cumlen(c):
@@ -153,6 +153,76 @@ def split_t_junctions(seg: Segmentation, params: RegisterParams):
         done.update({sid, other.segment_id})
         notes.append(f"segment {sid} cut at {arc:.2f} m of its length, where segment "
                      f"{other.segment_id}'s end {other.end} meets it ({d:.3f} m): pieces {sid}, {new_id}")
+    out = Segmentation(
+        ok=seg.ok, message=seg.message, node_index=seg.node_index, points_world=seg.points_world,
+        embedding=seg.embedding, eigenvalues=seg.eigenvalues,
+        segment_id=_relabel(seg, segs), site_t=seg.site_t, segments=tuple(segs),
+        end_graph=EndGraph(tuple(conns), tuple(breakable)), dropped_components=seg.dropped_components,
+        info=dict(seg.info),
+    )
+    return out, origin, notes
+
+
+def cut_free_ends(seg: Segmentation, params: RegisterParams):
+    """Return (segmentation with Type 2 segments cut near a free end, origin, notes).
+
+    A Type 2 segment (a loop-back) with exactly one free end (no end-graph
+    join of p >= ``merge_min_probability`` at it) is cut
+    ``free_end_cut_ratio`` times the segmentation's extent from that end, when
+    it is at least twice that long and at least
+    ``free_end_cut_min_thickness_ratio`` times as thick as the thickest
+    segment. A hand held on the head makes one Type 2
+    segment of the upper trunk, the arm and the head; the cut offers a
+    head-length piece at its top. The pieces are joined end to end by
+    ``split_join_probability``, so the uncut chain stays a candidate. Segment
+    ids as in :func:`split_t_junctions` (the piece at end 0 keeps the id).
+    """
+    n = len(seg.segments)
+    origin = list(range(n))
+    if params.free_end_cut_ratio <= 0 or n < 1:
+        return seg, origin, []
+    pts = np.asarray(seg.points_world, np.float64)
+    extent = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
+    cut_m = params.free_end_cut_ratio * extent
+    best: dict = {}
+    for c in seg.end_graph.connections:
+        for x in (c.a, c.b):
+            best[x] = max(best.get(x, 0.0), c.probability)
+    segs = list(seg.segments)
+    conns = list(seg.end_graph.connections)
+    breakable = list(seg.end_graph.breakable) + [False] * max(0, n - len(seg.end_graph.breakable))
+    notes = []
+    min_thick = params.free_end_cut_min_thickness_ratio * max(float(s.mean_thickness_m) for s in segs)
+    for sid in range(n):
+        s = segs[sid]
+        if s.seg_type != 2 or cut_m <= 0 or s.length_m < 2.0 * cut_m or s.mean_thickness_m < min_thick:
+            continue
+        free = [e for e in (0, 1) if best.get(ChainEnd(sid, e), 0.0) < params.merge_min_probability]
+        if len(free) != 1:
+            continue
+        L = float(_cumlen(np.asarray(s.curve_world, np.float64))[-1])
+        arc = cut_m if free[0] == 0 else L - cut_m
+        new_id = len(segs)
+        a, b = _cut(seg, s, arc, new_id)
+        if len(a.nodes) == 0 or len(b.nodes) == 0:
+            continue
+        moved = []
+        for c in conns:
+            ea = ChainEnd(new_id, 1) if c.a == ChainEnd(sid, 1) else c.a
+            eb = ChainEnd(new_id, 1) if c.b == ChainEnd(sid, 1) else c.b
+            moved.append(EndConnection(ea, eb, c.probability, c.distance_world_m, c.distance_eig,
+                                       c.gap_world_m, getattr(c, "side_arc_m", np.nan)))
+        conns = moved
+        conns.append(EndConnection(ChainEnd(sid, 1), ChainEnd(new_id, 0), params.split_join_probability,
+                                   0.0, 0.0))
+        segs[sid] = a
+        segs.append(b)
+        origin.append(origin[sid])
+        breakable.append(breakable[sid])
+        notes.append(f"Type 2 segment {sid} cut {cut_m:.2f} m from its free end {free[0]}: "
+                     f"pieces {sid}, {new_id}")
+    if not notes:
+        return seg, origin, []
     out = Segmentation(
         ok=seg.ok, message=seg.message, node_index=seg.node_index, points_world=seg.points_world,
         embedding=seg.embedding, eigenvalues=seg.eigenvalues,
