@@ -39,6 +39,24 @@ def _design_matrix(x, t):
     return BSpline.design_matrix(x, t, 3).toarray()
 
 
+def _check_data_matrix() -> None:
+    """Use the private routine only if it gives the public design matrix on a small example."""
+    global _data_matrix
+    if _data_matrix is None:
+        return
+    x = np.array([0.0, 0.1, 0.35, 0.5, 0.8, 1.0])
+    t = np.concatenate((np.full(3, x[0]), x, np.full(3, x[-1])))
+    try:
+        same = np.array_equal(_design_matrix(x, t), BSpline.design_matrix(x, t, 3).toarray())
+    except Exception:  # pragma: no cover - another scipy layout
+        same = False
+    if not same:  # pragma: no cover
+        _data_matrix = None
+
+
+_check_data_matrix()
+
+
 @dataclass
 class GrownChain:
     """One chain found by spline growing (internal, mutable while growing)."""
