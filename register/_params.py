@@ -102,6 +102,11 @@ class RegisterParams:
     piece at its top; the pieces are joined by ``split_join_probability``, so
     the uncut chain stays a candidate."""
 
+    free_end_cut_min_length_ratio: float = 1.5
+    """... only a segment at least this times as long as the cut's distance
+    from its end (2: hands_clasped s1's 0.53 m piece, 0.27 m cuts, stayed
+    uncut)."""
+
     free_end_cut_min_thickness_ratio: float = 0.6
     """... only a segment at least this times as thick (mean thickness) as the
     thickest segment: the trunk's loop-back, not a limb's."""

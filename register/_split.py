@@ -169,7 +169,7 @@ def cut_free_ends(seg: Segmentation, params: RegisterParams):
     A Type 2 segment (a loop-back) with exactly one free end (no end-graph
     join of p >= ``merge_min_probability`` at it) is cut
     ``free_end_cut_ratio`` times the segmentation's extent from that end, when
-    it is at least twice that long and at least
+    it is at least ``free_end_cut_min_length_ratio`` times that long and at least
     ``free_end_cut_min_thickness_ratio`` times as thick as the thickest
     segment. A hand held on the head makes one Type 2
     segment of the upper trunk, the arm and the head; the cut offers a
@@ -195,7 +195,7 @@ def cut_free_ends(seg: Segmentation, params: RegisterParams):
     min_thick = params.free_end_cut_min_thickness_ratio * max(float(s.mean_thickness_m) for s in segs)
     for sid in range(n):
         s = segs[sid]
-        if s.seg_type != 2 or cut_m <= 0 or s.length_m < 2.0 * cut_m or s.mean_thickness_m < min_thick:
+        if s.seg_type != 2 or cut_m <= 0 or s.length_m < params.free_end_cut_min_length_ratio * cut_m or s.mean_thickness_m < min_thick:
             continue
         free = [e for e in (0, 1) if best.get(ChainEnd(sid, e), 0.0) < params.merge_min_probability]
         if len(free) != 1:

@@ -20,14 +20,16 @@ def _parts(reg):
     return {name: sorted(t["segments"]) for name, t in reg.best.terms["parts"].items()}
 
 
-def _hand_on_head(make_seg, human):
-    """Segments: 0, 1 the Type 2 trunk-and-head chain cut at 38 % (1 runs from the
-    shoulders into the head, free at its top); 2 the left arm hanging from the
-    cut; 3, 4 the legs. The right arm is in segment 1 (no chain of its own)."""
+def _hand_on_head(make_seg, human, cut=0.38):
+    """Segments: 0, 1 the Type 2 trunk-and-head chain cut at ``cut`` of its length
+    (1 runs from the shoulders into the head, free at its top); 2 the left arm
+    hanging from the cut; 3, 4 the legs. The right arm is in segment 1 (no chain
+    of its own)."""
     chains = human("T")
     loop = (np.array([[0, 0, 0.95], [0, 0, 1.45], [0.12, 0.05, 1.62], [0, 0, 1.80]]), 0.11)
-    arm = (np.array([[-0.20, 0, 1.30], [-0.22, 0.02, 1.02], [-0.22, 0.04, 0.78]]), 0.04)
-    seg, _truth, _pieces = make_seg([loop, arm] + chains[4:], link_m=0.25, split={0: 0.38},
+    z = 0.95 + cut * 0.94  # the loop-back's curve is 0.94 m long
+    arm = (np.array([[-0.20, 0, z], [-0.22, 0.02, z - 0.28], [-0.22, 0.04, z - 0.52]]), 0.04)
+    seg, _truth, _pieces = make_seg([loop, arm] + chains[4:], link_m=0.25, split={0: cut},
                                     seg_types={0: 2, 1: 2, 2: 1, 3: 1, 4: 1})
     return seg
 
@@ -74,3 +76,14 @@ def test_thin_loop_backs_are_not_cut(make_seg, human):
     assert "free end" not in reg.message
     reg = register.register(seg, params=register.RegisterParams(free_end_cut_min_thickness_ratio=0.0))
     assert "free end" in reg.message
+
+
+def test_a_short_top_piece_is_cut_too(make_seg, human):
+    # the top piece 0.48 m long, 1.9 times the 0.26 m cut (standard suite hands_clasped s1:
+    # 0.53 m, 2.0 times less a hair): free_end_cut_min_length_ratio 1.5 cuts it, 2 did not
+    seg = _hand_on_head(make_seg, human, cut=0.45)
+    off = register.register(seg, params=register.RegisterParams(free_end_cut_min_length_ratio=2.0))
+    assert "free end" not in off.message and _parts(off)["head"] == [1], off.message
+    reg = register.register(seg)
+    got = _parts(reg)
+    assert got["trunk"] == [0, 1] and got["head"] == [5] and got["left_arm"] == [2], reg.message
