@@ -705,22 +705,39 @@ def _attach_thin_parts(segid, site, types, pts, n_grown, n_thin, frac, min_cos, 
 
 
 def _assign_leftovers(W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, max_hops: int) -> None:
-    """Give unassigned nodes within ``max_hops`` graph hops the segment (and site) of the nearest assigned node."""
+    """Give unassigned nodes within ``max_hops`` graph hops the segment (and site) of the nearest assigned node.
+
+    A breadth-first search one hop level at a time, in queue order: a node takes
+    the first frontier node (in the order a FIFO queue would hold them) that
+    reaches it, so ties go exactly as in a node-by-node queue.
+    """
     if max_hops <= 0:
         return
     ptr, ind = W.indptr, W.indices
-    q = deque(int(i) for i in np.flatnonzero(segid >= 0))
-    hops = np.where(segid >= 0, 0, -1)
-    while q:
-        i = q.popleft()
-        if hops[i] >= max_hops:
-            continue
-        for j in ind[ptr[i] : ptr[i + 1]]:
-            if hops[j] < 0:
-                hops[j] = hops[i] + 1
-                segid[j] = segid[i]
-                site[j] = site[i]
-                q.append(int(j))
+    seen = segid >= 0
+    front = np.flatnonzero(seen)
+    for _ in range(max_hops):
+        if front.size == 0:
+            break
+        starts = ptr[front]
+        lens = ptr[front + 1] - starts
+        tot = int(lens.sum())
+        if tot == 0:
+            break
+        pos = np.repeat(starts - (np.cumsum(lens) - lens), lens) + np.arange(tot)
+        nb = ind[pos]
+        parent = np.repeat(front, lens)
+        new = ~seen[nb]
+        nb, parent = nb[new], parent[new]
+        if nb.size == 0:
+            break
+        _, first = np.unique(nb, return_index=True)
+        first.sort()  # queue order: by first arrival
+        nb, parent = nb[first], parent[first]
+        seen[nb] = True
+        segid[nb] = segid[parent]
+        site[nb] = site[parent]
+        front = nb
 
 
 def build_segment(segment_id: int, seg_type: int, nodes: np.ndarray, site_t: np.ndarray,
@@ -797,13 +814,25 @@ def _make_segment(sid, seg_type, nodes, site, pts, Y, p: SegmentParams) -> Segme
 
 
 def _nearest(P, Q, chunk=4096):
-    """Distance and index of the nearest row of Q for each row of P."""
+    """Distance and index of the nearest row of Q for each row of P.
+
+    The squared distance is summed one coordinate at a time (the same sums in
+    the same order as ``norm(axis=2)``), without the (m, q, k) temporary.
+    """
     d = np.empty(P.shape[0])
     j = np.empty(P.shape[0], np.int64)
     for a in range(0, P.shape[0], chunk):
-        D = np.linalg.norm(P[a : a + chunk, None, :] - Q[None, :, :], axis=2)
-        j[a : a + chunk] = np.argmin(D, axis=1)
-        d[a : a + chunk] = D[np.arange(D.shape[0]), j[a : a + chunk]]
+        Pc = P[a : a + chunk]
+        s = np.subtract.outer(Pc[:, 0], Q[:, 0])
+        s *= s
+        for c in range(1, P.shape[1]):
+            e = np.subtract.outer(Pc[:, c], Q[:, c])
+            e *= e
+            s += e
+        np.sqrt(s, out=s)
+        jj = np.argmin(s, axis=1)
+        j[a : a + chunk] = jj
+        d[a : a + chunk] = s[np.arange(s.shape[0]), jj]
     return d, j
 
 
