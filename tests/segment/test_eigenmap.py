@@ -82,3 +82,22 @@ def test_bad_requests():
     with pytest.raises(EigenbodyError, match="solver"):
         SegmentParams(solver="magic")
     assert sp.issparse(W)
+
+
+def test_lobpcg_eigenmap_is_reproducible():
+    # pyamg's spectral-radius estimate draws from numpy's global RNG; the preconditioner is built with it
+    # seeded from params.seed, so two calls give the same vectors (they differed by up to 2.5e-4 before)
+    W = _rod_graph((60, 6, 6))
+    p = SegmentParams(solver="lobpcg", coarse_min_nodes=10**9)
+    np.random.seed(1)  # noqa: NPY002 (the legacy global RNG is what pyamg draws from)
+    Y1, lam1, _ = laplacian_eigenmap(W, 6, p)
+    np.random.seed(2)  # noqa: NPY002 (the legacy global RNG is what pyamg draws from)
+    Y2, lam2, _ = laplacian_eigenmap(W, 6, p)
+    np.testing.assert_array_equal(Y1, Y2)
+    np.testing.assert_array_equal(lam1, lam2)
+    # and the caller's global RNG state is left as it was
+    np.random.seed(3)  # noqa: NPY002 (the legacy global RNG is what pyamg draws from)
+    before = np.random.rand()  # noqa: NPY002
+    np.random.seed(3)  # noqa: NPY002 (the legacy global RNG is what pyamg draws from)
+    laplacian_eigenmap(W, 6, p)
+    assert np.random.rand() == before  # noqa: NPY002
