@@ -113,11 +113,17 @@ class RegisterParams:
 
     interior_attach_factor: float = 0.3
     """A part may also attach at a join inside the root's chain (a trunk merged
-    from pieces): the join counts as an attachment point of the junction at
-    the nearer end of the root's chain (by arc length), its probabilities
-    times this (0 turns it off). An arm hanging at the side whose upper end
-    the trunk's segment swallowed meets the trunk where segment's trunk was
-    cut, below the trunk chain's end."""
+    from pieces): a join in the distal half of the root's chain (by arc
+    length) counts as an attachment point of its distal junction (the neck),
+    its probabilities times this (0 turns it off). An arm
+    hanging at the side whose upper end the trunk's segment swallowed meets
+    the trunk where segment's trunk was cut, below the trunk chain's end."""
+
+    interior_attach_both_ends: bool = False
+    """... True: a join in the proximal half serves the proximal junction
+    (pelvis) too. On the standard suite that let a thigh merge into the trunk
+    with the other leg attached at the join (hand_on_knee s2, 70.8 -> 66.9 %);
+    every join serving the distal junction lost more (sit s4 57.9 -> 44.1 %)."""
 
     max_candidates: int = 50
     """Most candidates listed (the best ones). Once the list is full, the search

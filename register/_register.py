@@ -294,6 +294,41 @@ def volume_stature(seg: Segmentation, model: BodyModel, params: RegisterParams) 
     return log_s, 1.0 / (sigma * sigma)
 
 
+def interior_attachments(piece_lengths_m, joins, proximal_end: int, spec,
+                         params: RegisterParams) -> list[tuple[str, int]]:
+    """Attachment points inside the root's chain (``interior_attach_factor``).
+
+    Parameters
+    ----------
+    piece_lengths_m : sequence of float
+        Lengths of the chain's pieces, from chain end 0, metres.
+    joins : sequence of (int, int)
+        The end ids joined between consecutive pieces.
+    proximal_end : int
+        The chain end (0 or 1) at the root's proximal junction.
+    spec : PartSpec
+        The root part.
+
+    Returns
+    -------
+    list of (junction name, end id)
+        Both end ids of each join in the distal half of the chain (by arc
+        length) under the distal junction; with ``interior_attach_both_ends``
+        those in the proximal half under the proximal junction.
+    """
+    lens = [float(x) for x in piece_lengths_m]
+    total = sum(lens)
+    out = []
+    for k, (x, y) in enumerate(joins):
+        arc0 = sum(lens[: k + 1])
+        from_prox = arc0 if proximal_end == 0 else total - arc0
+        j = spec.distal_junction if from_prox >= 0.5 * total else (
+            spec.proximal_junction if params.interior_attach_both_ends else None)
+        if j is not None:
+            out += [(j, x), (j, y)]
+    return out
+
+
 def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
     """Depth-first branch and bound over the parts in model order (see the module docstring).
 
@@ -410,23 +445,17 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
     masks = [sum(1 << sg for sg in scorer.chain_segs[c.key]) for c in chains]
 
     # interior attachment (interior_attach_factor): the joins inside the root's chain, each
-    # an extra attachment point of the junction at the nearer chain end (by arc length)
+    # an extra attachment point of the distal junction when it lies in the distal half of
+    # the chain (by arc length; interior_attach_both_ends: the proximal half serves the
+    # proximal junction)
     interior: set[int] = set()
     interior_factor = params.interior_attach_factor
 
     def interior_points(ck: int, o: int, spec) -> list[tuple[str, int]]:
-        if interior_factor <= 0 or not chains[ck].joins:
+        if interior_factor <= 0:
             return []
-        lens = [scorer.seg_len[sg] for sg, _rev in chains[ck].pieces]
-        total = sum(lens)
-        out = []
-        for k, (x, y) in enumerate(scorer.chain_joins[ck]):
-            arc0 = sum(lens[: k + 1])
-            from_prox = arc0 if o == 0 else total - arc0
-            j = spec.proximal_junction if from_prox < 0.5 * total else spec.distal_junction
-            if j is not None:
-                out += [(j, x), (j, y)]
-        return out
+        return interior_attachments([scorer.seg_len[sg] for sg, _rev in chains[ck].pieces],
+                                    scorer.chain_joins[ck], o, spec, params)
 
     def future(i: int, used: int, at_junction: dict) -> float:
         """Upper bound (log) of the factors parts order[i:] can still contribute."""

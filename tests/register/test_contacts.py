@@ -87,3 +87,21 @@ def test_a_short_top_piece_is_cut_too(make_seg, human):
     reg = register.register(seg)
     got = _parts(reg)
     assert got["trunk"] == [0, 1] and got["head"] == [5] and got["left_arm"] == [2], reg.message
+
+
+def test_interior_joins_serve_the_neck_from_the_upper_half_only():
+    # a trunk of three pieces (0.2, 0.3, 0.1 m from its pelvis end 0): joins at 0.2 m (ends
+    # 1, 2) and 0.5 m (ends 3, 4) of 0.6 m; only the upper one serves the neck. Serving the
+    # pelvis too (interior_attach_both_ends) let a thigh merged into the trunk take the other
+    # leg at the join on the standard suite (hand_on_knee s2, 70.8 -> 66.9 %)
+    from register._register import interior_attachments
+
+    trunk = register.default_body_model().part("trunk")
+    joins = [(1, 2), (3, 4)]
+    p = register.RegisterParams()
+    assert interior_attachments([0.2, 0.3, 0.1], joins, 0, trunk, p) == [("neck", 3), ("neck", 4)]
+    # the same chain the other way round: the 0.2 m join is now 0.4 m from the pelvis
+    assert interior_attachments([0.2, 0.3, 0.1], joins, 1, trunk, p) == [("neck", 1), ("neck", 2)]
+    both = register.RegisterParams(interior_attach_both_ends=True)
+    assert interior_attachments([0.2, 0.3, 0.1], joins, 0, trunk, both) == [
+        ("pelvis", 1), ("pelvis", 2), ("neck", 3), ("neck", 4)]
