@@ -68,6 +68,35 @@ def _cut(seg: Segmentation, s: Segment, arc_m: float, new_id: int):
     return out
 
 
+def _cut_and_rewire(seg: Segmentation, segs: list, conns: list, origin: list, breakable: list, sid: int,
+                    arc_m: float, params: RegisterParams, drop=None):
+    """Cut ``segs[sid]`` at ``arc_m`` in place; return the rewired connections, or None if a piece is empty.
+
+    Piece a keeps the id and end 0; piece b gets the next id, and the
+    connections at the old end 1 move to its end 1. The two pieces are joined
+    end to end by ``split_join_probability``. ``drop(c)`` true leaves a
+    connection out. ``segs``, ``origin`` and ``breakable`` are extended.
+    """
+    new_id = len(segs)
+    a, b = _cut(seg, segs[sid], arc_m, new_id)
+    if len(a.nodes) == 0 or len(b.nodes) == 0:
+        return None
+    moved = []
+    for c in conns:
+        if drop is not None and drop(c):
+            continue
+        ea = ChainEnd(new_id, 1) if c.a == ChainEnd(sid, 1) else c.a
+        eb = ChainEnd(new_id, 1) if c.b == ChainEnd(sid, 1) else c.b
+        moved.append(EndConnection(ea, eb, c.probability, c.distance_world_m, c.distance_eig,
+                                   c.gap_world_m, getattr(c, "side_arc_m", np.nan)))
+    moved.append(EndConnection(ChainEnd(sid, 1), ChainEnd(new_id, 0), params.split_join_probability, 0.0, 0.0))
+    segs[sid] = a
+    segs.append(b)
+    origin.append(origin[sid])
+    breakable.append(breakable[sid])
+    return moved
+
+
 def split_t_junctions(seg: Segmentation, params: RegisterParams):
     """Return (segmentation with cut chains, origin segment id per segment, notes).
 
@@ -129,38 +158,20 @@ def split_t_junctions(seg: Segmentation, params: RegisterParams):
             break
         if sid in done or other.segment_id in done:
             continue
+        def replaced(c, other=other, sid=sid):
+            # the side join of the end that cuts this chain: the cut replaces it
+            return bool(np.isfinite(getattr(c, "side_arc_m", np.nan)) and {c.a, c.b} & {other}
+                        and sid in (c.a.segment_id, c.b.segment_id))
+
         new_id = len(segs)
-        a, b = _cut(seg, segs[sid], arc, new_id)
-        if len(a.nodes) == 0 or len(b.nodes) == 0:
+        cut = _cut_and_rewire(seg, segs, conns, origin, breakable, sid, arc, params, drop=replaced)
+        if cut is None:
             continue
-        # connections at the old end 1 now belong to piece b's end 1
-        moved = []
-        for c in conns:
-            if np.isfinite(getattr(c, "side_arc_m", np.nan)) and {c.a, c.b} & {other} \
-                    and sid in (c.a.segment_id, c.b.segment_id):
-                continue  # the side join of the end that cuts this chain: the cut replaces it
-            ea = ChainEnd(new_id, 1) if c.a == ChainEnd(sid, 1) else c.a
-            eb = ChainEnd(new_id, 1) if c.b == ChainEnd(sid, 1) else c.b
-            moved.append(EndConnection(ea, eb, c.probability, c.distance_world_m, c.distance_eig,
-                                       c.gap_world_m, getattr(c, "side_arc_m", np.nan)))
-        conns = moved
-        conns.append(EndConnection(ChainEnd(sid, 1), ChainEnd(new_id, 0), params.split_join_probability,
-                                   0.0, 0.0))
-        segs[sid] = a
-        segs.append(b)
-        origin.append(origin[sid])
-        breakable.append(breakable[sid])
+        conns = cut
         done.update({sid, other.segment_id})
         notes.append(f"segment {sid} cut at {arc:.2f} m of its length, where segment "
                      f"{other.segment_id}'s end {other.end} meets it ({d:.3f} m): pieces {sid}, {new_id}")
-    out = Segmentation(
-        ok=seg.ok, message=seg.message, node_index=seg.node_index, points_world=seg.points_world,
-        embedding=seg.embedding, eigenvalues=seg.eigenvalues,
-        segment_id=_relabel(seg, segs), site_t=seg.site_t, segments=tuple(segs),
-        end_graph=EndGraph(tuple(conns), tuple(breakable)), dropped_components=seg.dropped_components,
-        info=dict(seg.info),
-    )
-    return out, origin, notes
+    return _with_segments(seg, segs, conns, breakable), origin, notes
 
 
 def cut_free_ends(seg: Segmentation, params: RegisterParams):
@@ -203,34 +214,26 @@ def cut_free_ends(seg: Segmentation, params: RegisterParams):
         L = float(_cumlen(np.asarray(s.curve_world, np.float64))[-1])
         arc = cut_m if free[0] == 0 else L - cut_m
         new_id = len(segs)
-        a, b = _cut(seg, s, arc, new_id)
-        if len(a.nodes) == 0 or len(b.nodes) == 0:
+        cut = _cut_and_rewire(seg, segs, conns, origin, breakable, sid, arc, params)
+        if cut is None:
             continue
-        moved = []
-        for c in conns:
-            ea = ChainEnd(new_id, 1) if c.a == ChainEnd(sid, 1) else c.a
-            eb = ChainEnd(new_id, 1) if c.b == ChainEnd(sid, 1) else c.b
-            moved.append(EndConnection(ea, eb, c.probability, c.distance_world_m, c.distance_eig,
-                                       c.gap_world_m, getattr(c, "side_arc_m", np.nan)))
-        conns = moved
-        conns.append(EndConnection(ChainEnd(sid, 1), ChainEnd(new_id, 0), params.split_join_probability,
-                                   0.0, 0.0))
-        segs[sid] = a
-        segs.append(b)
-        origin.append(origin[sid])
-        breakable.append(breakable[sid])
+        conns = cut
         notes.append(f"Type 2 segment {sid} cut {cut_m:.2f} m from its free end {free[0]}: "
                      f"pieces {sid}, {new_id}")
     if not notes:
         return seg, origin, []
-    out = Segmentation(
+    return _with_segments(seg, segs, conns, breakable), origin, notes
+
+
+def _with_segments(seg: Segmentation, segs, conns, breakable) -> Segmentation:
+    """``seg`` with its segments, node labels and end graph replaced (a cut's result)."""
+    return Segmentation(
         ok=seg.ok, message=seg.message, node_index=seg.node_index, points_world=seg.points_world,
         embedding=seg.embedding, eigenvalues=seg.eigenvalues,
         segment_id=_relabel(seg, segs), site_t=seg.site_t, segments=tuple(segs),
         end_graph=EndGraph(tuple(conns), tuple(breakable)), dropped_components=seg.dropped_components,
         info=dict(seg.info),
     )
-    return out, origin, notes
 
 
 def _relabel(seg: Segmentation, segs) -> np.ndarray:
