@@ -125,6 +125,14 @@ class RegisterParams:
     with the other leg attached at the join (hand_on_knee s2, 70.8 -> 66.9 %);
     every join serving the distal junction lost more (sit s4 57.9 -> 44.1 %)."""
 
+    interior_joins_at_junction: bool = True
+    """True: the join ends that interior attachment serves to a junction (above)
+    also stand at that junction for the contact terms, so a part hanging from
+    that junction whose proximal end touches such a join pays no contact
+    factor (one point, a joint, not a second touch), and neither does the
+    root's own end there. False: join ends stand at no junction and every
+    connection to them is a contact."""
+
     max_candidates: int = 50
     """Most candidates listed (the best ones). Once the list is full, the search
     prunes every branch that cannot beat the last of them, so a larger list

@@ -186,6 +186,15 @@ class _Scorer:
             den += 1.0 / (ls * ls)
         return num / den if den > 0 else self.log_s_volume
 
+    def interior_junctions(self, ck: int, o: int) -> list[tuple[str, int]]:
+        """The root chain's join ends that stand at a junction for the contact terms
+        (``interior_joins_at_junction``): those of interior_attachments."""
+        p = self.params
+        if not p.interior_joins_at_junction or p.interior_attach_factor <= 0:
+            return []
+        return interior_attachments([self.seg_len[sg] for sg, _rev in self.chains[ck].pieces],
+                                    self.chain_joins[ck], o, self.model.root, p)
+
     def score(self, assigned: dict[str, tuple[int, int]], attach: dict[str, float],
               detail: bool = False):
         """log P of a complete candidate (and its Candidate record when ``detail``)."""
@@ -216,6 +225,9 @@ class _Scorer:
                 internal.add((min(x, y), max(x, y)))
                 junction_of.setdefault(x, None)
                 junction_of.setdefault(y, None)
+            if name == self.model.root.name:
+                for j, e in self.interior_junctions(ck, o):
+                    junction_of[e] = j
             used |= self.chain_segs[ck]
             if detail:
                 c = self.chains[ck]
@@ -393,6 +405,9 @@ def _enumerate(scorer: _Scorer, model: BodyModel, params: RegisterParams):
             new.setdefault(x, None)
             new.setdefault(y, None)
             internal.add((min(x, y), max(x, y)))
+        if spec.name == order[0]:
+            for j, e in scorer.interior_junctions(ck, o):
+                new[e] = j
         cost = 0.0
         for e, je in new.items():
             for other, lf in conn_at.get(e, ()):

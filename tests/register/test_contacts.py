@@ -105,3 +105,23 @@ def test_interior_joins_serve_the_neck_from_the_upper_half_only():
     both = register.RegisterParams(interior_attach_both_ends=True)
     assert interior_attachments([0.2, 0.3, 0.1], joins, 0, trunk, both) == [
         ("pelvis", 1), ("pelvis", 2), ("neck", 3), ("neck", 4)]
+
+
+def test_a_part_at_an_interior_join_is_not_also_in_contact_with_it(make_seg, human):
+    # the hanging arm's proximal end touches the join inside the trunk's chain (ends 0.1 and
+    # 1.0, which interior attachment serves to the neck) and hangs from the neck there: with
+    # interior_joins_at_junction that is one joint, without it the arm (and the head's end
+    # near the join) also paid a contact factor each (standard suite: hand_on_head s2 70.5 ->
+    # 85.0 %, sit s3 62.0 -> 67.3 % and registered correctly; docs/register.md)
+    seg = _hand_on_head(make_seg, human)
+
+    def at_join(reg):
+        return {(tuple(c["a"]), tuple(c["b"])) for c in reg.best.terms["contacts"]} & {
+            ((0, 1), (2, 0)), ((1, 0), (2, 0)), ((0, 1), (5, 0)), ((1, 0), (5, 0))}
+
+    off = register.register(seg, params=register.RegisterParams(interior_joins_at_junction=False))
+    reg = register.register(seg)
+    assert _parts(off) == _parts(reg) and _parts(reg)["left_arm"] == [2], reg.message
+    assert len(at_join(off)) == 4, off.best.terms["contacts"]
+    assert not at_join(reg), reg.best.terms["contacts"]
+    assert reg.best.terms["log10_p"] > off.best.terms["log10_p"] + 0.5

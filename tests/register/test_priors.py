@@ -24,8 +24,13 @@ def test_trunk_cut_below_the_shoulders_stays_trunk(make_seg, human):
     # body's nodes, fits the head's length and thickness priors merged with the head
     seg, _truth, pieces = make_seg(human("T"), link_m=0.25, split={0: 0.7})
     assert [p[0] for p in pieces[:2]] == [0, 0]  # segments 0 and 1: the trunk's pieces
-    off = register.register(seg, params=register.RegisterParams(volume_weight=0.0))
+    # (interior_joins_at_junction alone also gives the right answer: the arms' ends at the
+    # cut no longer pay contacts with it)
+    off = register.register(seg, params=register.RegisterParams(
+        volume_weight=0.0, interior_joins_at_junction=False))
     assert _parts(off)["head"] == [1, 2], off.message
+    vol_off = register.register(seg, params=register.RegisterParams(volume_weight=0.0))
+    assert _parts(vol_off)["trunk"] == [0, 1] and _parts(vol_off)["head"] == [2], vol_off.message
     reg = register.register(seg)
     got = _parts(reg)
     assert got["trunk"] == [0, 1] and got["head"] == [2], reg.message
@@ -93,8 +98,12 @@ def test_an_arm_does_not_take_the_top_of_the_trunk(make_seg, human):
     for p in d["parts"]:
         if p["name"].endswith("_arm"):
             p.pop("volume")
-    off = register.register(seg, register.body_model_from_dict(d, "no-arm-volume"))
+    no_arm_volume = register.body_model_from_dict(d, "no-arm-volume")
+    off = register.register(seg, no_arm_volume,
+                            register.RegisterParams(interior_joins_at_junction=False))
     assert [1, 3] in _parts(off).values(), off.message
+    # interior_joins_at_junction alone keeps the trunk whole here too
+    assert _parts(register.register(seg, no_arm_volume))["trunk"] == [0, 1]
     reg = register.register(seg)
     got = _parts(reg)
     assert got["trunk"] == [0, 1] and got["head"] == [2], reg.message
