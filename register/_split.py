@@ -68,6 +68,12 @@ def _cut(seg: Segmentation, s: Segment, arc_m: float, new_id: int):
     return out
 
 
+def _extent_m(seg: Segmentation) -> float:
+    """Diagonal of the nodes' bounding box (metres, world frame); 0 with no nodes."""
+    pts = np.asarray(seg.points_world, np.float64)
+    return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
+
+
 def _cut_and_rewire(seg: Segmentation, segs: list, conns: list, origin: list, breakable: list, sid: int,
                     arc_m: float, params: RegisterParams, drop=None):
     """Cut ``segs[sid]`` at ``arc_m`` in place; return the rewired connections, or None if a piece is empty.
@@ -107,8 +113,7 @@ def split_t_junctions(seg: Segmentation, params: RegisterParams):
     origin = list(range(n))
     if params.max_splits <= 0 or n < 2:
         return seg, origin, []
-    pts = np.asarray(seg.points_world, np.float64)
-    extent = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
+    extent = _extent_m(seg)
     joined = {}
     for c in seg.end_graph.connections:
         if np.isfinite(getattr(c, "side_arc_m", np.nan)):
@@ -192,8 +197,7 @@ def cut_free_ends(seg: Segmentation, params: RegisterParams):
     origin = list(range(n))
     if params.free_end_cut_ratio <= 0 or n < 1:
         return seg, origin, []
-    pts = np.asarray(seg.points_world, np.float64)
-    extent = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
+    extent = _extent_m(seg)
     cut_m = params.free_end_cut_ratio * extent
     best: dict = {}
     for c in seg.end_graph.connections:

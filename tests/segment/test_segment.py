@@ -17,6 +17,15 @@ LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
 TRUNK_PURITY_FLOOR = 0.87
 
 
+def _majority_purities(seg, lab):
+    """(majority truth label, its fraction) per segment, in segment order."""
+    out = []
+    for s in seg.segments:
+        c = np.bincount(lab[s.nodes], minlength=7)
+        out.append((int(np.argmax(c)), c.max() / c.sum()))
+    return out
+
+
 def _same_partition(a, b, min_overlap=0.99):
     """True when every segment of a maps to one segment of b with >= min_overlap of its nodes, and back."""
     for x, y in ((a, b), (b, a)):
@@ -460,11 +469,7 @@ def test_real_carve_of_a_synth_render(pose, subject):
     assert res.ok, res.message
     seg = segment_grid(res.grid)
     assert seg.ok, seg.message
-    lab = body.label_points(seg.points_world)
-    table = []
-    for s in seg.segments:
-        c = np.bincount(lab[s.nodes], minlength=7)
-        table.append((int(np.argmax(c)), c.max() / c.sum()))
+    table = _majority_purities(seg, body.label_points(seg.points_world))
     assert len(table) == 6 and sorted(t[0] for t in table) == [1, 2, 3, 4, 5, 6], table
     for part, purity in table:
         assert purity >= (0.93 if part in LIMBS else TRUNK_PURITY_FLOOR), table
@@ -489,12 +494,7 @@ def test_chain_cutting_the_trunk_in_two_is_trimmed():
     def table(params):
         seg = segment_grid(res.grid, params)
         assert seg.ok, seg.message
-        lab = body.label_points(seg.points_world)
-        out = []
-        for s in seg.segments:
-            c = np.bincount(lab[s.nodes], minlength=7)
-            out.append((int(np.argmax(c)), c.max() / c.sum()))
-        return seg, out
+        return seg, _majority_purities(seg, body.label_points(seg.points_world))
 
     _, before = table(SegmentParams(trim_splitting_chains=False))
     assert len(before) == 7, before  # the failure this departure addresses
@@ -538,9 +538,7 @@ def test_small_body_grows_its_thin_arms():
     def table(params):
         seg = segment_grid(grid, params)
         assert seg.ok, seg.message
-        lab = body.label_points(seg.points_world)
-        return [(int(np.argmax(c)), c.max() / c.sum())
-                for c in (np.bincount(lab[s.nodes], minlength=7) for s in seg.segments)]
+        return _majority_purities(seg, body.label_points(seg.points_world))
 
     before = table(SegmentParams(n0_max_fraction=0.0))
     assert len(before) == 5, before  # the failure this departure addresses
