@@ -93,7 +93,7 @@ def _solve_arpack(L, B, d, tol, seed):
     return vals[order], vecs[:, order], 0
 
 
-def _amg_preconditioner(L, shift, seed: int = 0):
+def _amg_preconditioner(L, shift, seed: int):
     """pyamg smoothed-aggregation hierarchy of ``L + shift I``, the same on every call.
 
     pyamg estimates the spectral radius that scales its prolongation smoother
