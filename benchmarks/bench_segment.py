@@ -11,7 +11,10 @@ ours with ``residual_tol`` set to it). Per size and target it prints:
 
 * graph building (``segment.build_graph``, 26-connectivity) in ms;
 * ``segment.laplacian_eigenmap`` (auto: LOBPCG + AMG, coarse-level start),
-  its time, residual, solver and iterations;
+  its time, residual, solver and iterations; beside it, alternating with it,
+  ours with the other LOBPCG (``own_lobpcg_below_tol`` flipped: scipy's
+  ``lobpcg`` at the tight target, segment's own at ``residual_tol``), the
+  before/after of that switch in the same run;
 * scipy ``eigsh`` shift-invert on the same L (``sigma = -1e-3 max D_ii``), and
   scikit-learn's ``spectral_embedding(norm_laplacian=False)`` (ARPACK, the
   same L), each at the loosest ARPACK tolerance in ``TOLS`` whose result meets
@@ -45,6 +48,7 @@ import contextlib
 import os
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -192,11 +196,20 @@ def bench_size(target: int, baselines: bool, d: int, tight: float, repeats: int)
     loose = SegmentParams().residual_tol
     targets = (loose, tight)
     row = {"n": n, "voxel_m": vs, "graph_s": t_graph, "targets": targets, "ours": {}, "repeats": repeats}
+    row["other"] = {}
     for t in targets:
         p = SegmentParams(n_dims=d, residual_tol=t, lobpcg_maxiter=max(SegmentParams().lobpcg_maxiter, 1000)
                           if t < loose else SegmentParams().lobpcg_maxiter)
-        (Y, lam, info), s = timed_best(repeats, laplacian_eigenmap, W, d, p)
-        row["ours"][t] = (s, common_residual(L, Y, null, d), info["solver"], info["iterations"], info["converged"])
+        # ours, and ours with the other LOBPCG (scipy's <-> segment's own, own_lobpcg_below_tol), alternating
+        q = replace(p, own_lobpcg_below_tol=0.0 if t < p.own_lobpcg_below_tol else np.inf)
+        best = {}
+        for _ in range(max(1, repeats)):
+            for key, par in (("ours", p), ("other", q)):
+                (Y, lam, info), s = timed(laplacian_eigenmap, W, d, par)
+                if key not in best or s < best[key][0]:
+                    best[key] = (s, common_residual(L, Y, null, d), f"{info['solver']}/{info['lobpcg']}",
+                                 info["iterations"], info["converged"])
+        row["ours"][t], row["other"][t] = best["ours"], best["other"]
     if baselines:
         with blas_threads(SegmentParams()):  # the same BLAS threads as ours
             row.update(_baselines(W, L, null, d, targets, repeats))
@@ -249,6 +262,7 @@ def _warm_up(d: int) -> None:
     idx, _, _ = body_nodes("star", 0.04)
     W = build_graph(idx, 26)
     laplacian_eigenmap(W, d, SegmentParams(n_dims=d, solver="lobpcg"))
+    laplacian_eigenmap(W, d, SegmentParams(n_dims=d, solver="lobpcg", residual_tol=1e-6))  # segment's own LOBPCG
     SpectralEmbedding(n_components=d, affinity="precomputed", eigen_solver="arpack", random_state=0).fit_transform(W)
 
 
@@ -256,8 +270,9 @@ def _speed_table(rows) -> None:
     """The eigen-solve table, markdown (as pasted into docs/segment.md)."""
     print("\n| voxels | graph ms | target | ours s (solver, iters) | ours residual | eigsh s (tol) | eigsh residual"
           " | sklearn L s (eigen_tol) | sklearn L residual | SpectralEmbedding s (eigen_tol) | its residual / on L"
-          " | x eigsh | x sklearn L | x SpectralEmbedding | best of | load |")
-    print("|" + "---|" * 16)
+          " | x eigsh | x sklearn L | x SpectralEmbedding | other LOBPCG s (solver, iters), residual | best of"
+          " | load |")
+    print("|" + "---|" * 17)
 
     def cell(b, t):
         tol, s, r, met, _ = b[t]
@@ -274,6 +289,8 @@ def _speed_table(rows) -> None:
                          + "".join(f" | {r[key][t][1] / s:.1f}" for key in ("eigsh", "sk_l", "sk_se")) + " |")
             else:
                 line += " |" + " - |" * 9
+            so, ro, solo, ito, oko = r["other"][t]
+            line += f" {so:.2f} ({solo}, {ito}), {ro:.1e}" + ("" if oko else " (missed)") + " |"
             print(line + f" {r['repeats']} | {r['load'][0]:.1f}-{r['load'][1]:.1f} |", flush=True)
 
 
@@ -491,9 +508,10 @@ def main(argv=None) -> int:
         base = not args.no_baselines and (args.baseline_max is None or target <= args.baseline_max)
         print(f"~{target} voxels{'' if base else ' (no baselines)'}:", flush=True)
         rows.append(bench_size(target, base, args.dims, args.tight, args.best_of if target < 100000 else 1))
-        for t, (s, res, solver, it, ok) in rows[-1]["ours"].items():
-            print(f"    {'ours':>17} residual_tol {t:.0e}: {s:7.2f} s, residual {res:.1e} ({solver}, {it} iterations"
-                  f"{'' if ok else ', NOT converged'})", flush=True)
+        for key in ("ours", "other"):
+            for t, (s, res, solver, it, ok) in rows[-1][key].items():
+                print(f"    {key + (' LOBPCG' if key == 'other' else ''):>17} residual_tol {t:.0e}: {s:7.2f} s, "
+                      f"residual {res:.1e} ({solver}, {it} iterations{'' if ok else ', NOT converged'})", flush=True)
     if rows:
         _speed_table(rows)
     print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)

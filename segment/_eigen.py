@@ -137,20 +137,176 @@ def _coarse_problem(L, ml, B, m, seed):
     return vals, X
 
 
+_JACOBI_OMEGA = 4.0 / 3.0  # damped Jacobi weight, over the estimated spectral radius of D^-1 A
+_JACOBI_SWEEPS = 2  # pre- and post-smoothing sweeps of the block V-cycle (1 and 3 measured no faster, docs)
+_OWN_TOL_FACTOR = 0.5  # our LOBPCG aims at this fraction of the acceptance tolerance (the check is after)
+
+
+def _block_vcycle(ml, seed: int):
+    """A V-cycle on the pyamg hierarchy ``ml`` that treats a block of vectors at once.
+
+    pyamg's own cycle (``ml.aspreconditioner``) smooths with symmetric
+    Gauss-Seidel one vector at a time; here every level smooths the whole
+    (n, k) block with damped Jacobi (``_JACOBI_SWEEPS`` sweeps before and
+    after the coarse correction, weight ``_JACOBI_OMEGA / rho`` with ``rho``
+    the spectral radius of ``D^-1 A`` from a seeded power iteration), so each
+    sweep is one sparse matrix-block product. The coarsest level is solved
+    exactly (Cholesky; pseudo-inverse if that fails). The cycle is symmetric,
+    and positive definite for the shifted Laplacian, as LOBPCG wants.
+
+    Returns
+    -------
+    callable
+        ``M(R)``: (n, k) float64 -> (n, k) float64, an approximation of
+        ``(L + shift I)^-1 R``.
+    """
+    import scipy.linalg as sla_dense
+
+    rng = np.random.default_rng(seed)
+    levels = []
+    for lv in ml.levels[:-1]:
+        A = lv.A.tocsr()
+        dinv = 1.0 / A.diagonal()
+        v = rng.standard_normal(A.shape[0])
+        rho = 1.0
+        for _ in range(15):  # power iteration on D^-1 A (a lower bound; converges within a few per cent)
+            v = dinv * (A @ v)
+            rho = float(np.linalg.norm(v))
+            v /= rho
+        levels.append((A, (_JACOBI_OMEGA / (1.05 * rho)) * dinv[:, None], lv.P.tocsr(), lv.R.tocsr()))
+    Ac = ml.levels[-1].A.toarray()
+    try:
+        chol = sla_dense.cho_factor(Ac)
+
+        def coarse(b):
+            return sla_dense.cho_solve(chol, b)
+    except np.linalg.LinAlgError:  # pragma: no cover - the shifted Laplacian's levels are positive definite
+        Cinv = np.linalg.pinv(Ac)
+
+        def coarse(b):
+            return Cinv @ b
+
+    def smooth(A, wd, b, x):
+        for _ in range(_JACOBI_SWEEPS):
+            x = wd * b if x is None else x + wd * (b - A @ x)
+        return x
+
+    def cycle(i, b):
+        if i == len(levels):
+            return coarse(b)
+        A, wd, P, R = levels[i]
+        x = smooth(A, wd, b, None)
+        x = x + P @ cycle(i + 1, R @ (b - A @ x))
+        return smooth(A, wd, b, x)
+
+    return lambda R: cycle(0, np.asarray(R, dtype=np.float64))
+
+
+def _orthonormal(V: np.ndarray, against: np.ndarray | None) -> np.ndarray:
+    """(n, k') orthonormal basis of span(V) orthogonal to the orthonormal columns of ``against``.
+
+    Columns are normalised before the Gram matrix is formed (residuals of
+    converged and unconverged vectors differ by orders of magnitude), then
+    orthonormalised through the Gram matrix's eigendecomposition (SVQB),
+    dropping directions with a relative singular value below 1e-5. A second
+    pass is made only when the first lost more than four digits.
+    """
+    for _ in range(2):
+        n_in = np.linalg.norm(V, axis=0)
+        if against is not None and against.shape[1]:
+            V = V - against @ (against.T @ V)
+        nrm = np.linalg.norm(V, axis=0)
+        ok = nrm > 1e-14 * max(float(n_in.max(initial=0.0)), 1e-300)
+        V = V[:, ok] / nrm[ok]
+        if V.shape[1] == 0:
+            return V
+        s, U = np.linalg.eigh(V.T @ V)
+        keep = s > 1e-10 * s.max()
+        V = V @ (U[:, keep] / np.sqrt(s[keep]))
+        if np.sqrt(s[keep].min()) * (nrm[ok] / n_in[ok]).min() > 1e-4:
+            break
+    return V
+
+
+def _lobpcg_wanted(L, X, M, B, d: int, residual_tol: float, maxiter: int):
+    """LOBPCG for the smallest eigenpairs of L that stops when the d wanted ones have converged.
+
+    scipy's ``lobpcg`` stops only when every vector of its block has
+    converged, the ``extra_vectors`` too, which converge slowest: at a
+    residual of 1e-6 on a 60k-voxel body the six wanted pairs were there after
+    about 10 iterations and the extra two after 27. This iteration carries the
+    same block ``X`` (d wanted + extra columns), preconditions only the
+    columns not yet converged (soft locking) with ``M`` applied to the whole
+    block at once, keeps the basis ``[X, W, P]`` orthonormal, and stops when
+    the first d residuals ``||L x - theta x||`` are below
+    ``_OWN_TOL_FACTOR * residual_tol * theta_d`` (``theta_d``, the current
+    Ritz value, bounds ``lambda_d`` from above). Every iterate is kept
+    orthogonal to ``B`` (the null space).
+
+    Returns
+    -------
+    vals : (m,) float64
+        Ritz values, ascending.
+    vecs : (n, m) float64
+        Orthonormal Ritz vectors.
+    iterations : int
+        Preconditioned updates made (at most ``maxiter``).
+    """
+    X = _orthonormal(X - B @ (B.T @ X), None)
+    AX = L @ X
+    theta, C = np.linalg.eigh(0.5 * (X.T @ AX + AX.T @ X))
+    X, AX = X @ C, AX @ C
+    m = X.shape[1]
+    d = min(d, m)
+    P = np.zeros((X.shape[0], 0))
+    it = 0  # preconditioned updates made
+    while True:
+        R = AX - X * theta
+        res = np.linalg.norm(R, axis=0)
+        tol = _OWN_TOL_FACTOR * residual_tol * max(float(theta[d - 1]), 1e-300)
+        if np.all(res[:d] <= tol) or it >= maxiter:
+            break
+        it += 1
+        active = res > tol
+        Wb = M(R[:, active])
+        Wq = _orthonormal(Wb - B @ (B.T @ Wb), X)
+        S = np.hstack([Wq, _orthonormal(P, np.hstack([X, Wq]))]) if P.shape[1] else Wq
+        if S.shape[1] == 0:  # no new direction: no progress is possible
+            break
+        AS = L @ S
+        Hxs = AX.T @ S
+        Hss = S.T @ AS
+        H = np.block([[np.diag(theta), Hxs], [Hxs.T, 0.5 * (Hss + Hss.T)]])
+        th, C = np.linalg.eigh(H)
+        theta, C = th[:m], C[:, :m]
+        Pn, APn = S @ C[m:], AS @ C[m:]
+        X, AX = X @ C[:m] + Pn, AX @ C[:m] + APn
+        P = Pn[:, active]
+    return theta, X, it
+
+
+def _own_lobpcg(params: SegmentParams) -> bool:
+    """Whether the LOBPCG solve is our own block iteration (``_lobpcg_wanted``) rather than scipy's."""
+    return params.residual_tol < params.own_lobpcg_below_tol
+
+
 def _solve_lobpcg(L, B, d, params):
     n = L.shape[0]
     m = min(d + params.extra_vectors, n - B.shape[1] - 1)
     shift = params.amg_shift * float(L.diagonal().max())
     ml = _amg_preconditioner(L, shift, params.seed)
-    M = ml.aspreconditioner(cycle="V")
     mu, Xc = _coarse_problem(L, ml, B, m, params.seed)
-    # LOBPCG's tol is absolute on residual norms: aim below the acceptance
-    # tolerance (relative to lambda_d, bounded above by mu_d).
-    tol_abs = 0.3 * params.residual_tol * float(mu[min(d, mu.size) - 1])
     if params.coarse_start and n >= params.coarse_min_nodes and Xc.shape[1] == m:
         X = Xc
     else:
         X = np.random.default_rng(params.seed).standard_normal((n, m))
+    if _own_lobpcg(params):
+        return _lobpcg_wanted(L, X, _block_vcycle(ml, params.seed), B, d, params.residual_tol,
+                              params.lobpcg_maxiter)
+    M = ml.aspreconditioner(cycle="V")
+    # LOBPCG's tol is absolute on residual norms: aim below the acceptance
+    # tolerance (relative to lambda_d, bounded above by mu_d).
+    tol_abs = 0.3 * params.residual_tol * float(mu[min(d, mu.size) - 1])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # LOBPCG warns on non-convergence; we check residuals
         vals, vecs, hist = sla.lobpcg(
@@ -190,7 +346,10 @@ def laplacian_eigenmap(
     ``arpack_max_nodes``, LOBPCG with a pyamg smoothed-aggregation
     preconditioner (on L + shift I) above. Each result is accepted when every
     residual ``||L y - lambda y|| <= residual_tol * lambda_d``; otherwise the
-    next solver is tried (LOBPCG -> ARPACK -> dense).
+    next solver is tried (LOBPCG -> ARPACK -> dense). Below
+    ``own_lobpcg_below_tol`` the LOBPCG solve is our own block iteration,
+    which stops when the d wanted pairs have converged
+    (:func:`_lobpcg_wanted`); at and above it, scipy's ``lobpcg``.
 
     Parameters
     ----------
@@ -207,7 +366,8 @@ def laplacian_eigenmap(
     eigenvalues : (d,) float64
     info : dict
         ``solver`` (the one whose result was kept), ``tried`` (list),
-        ``residuals`` (d,), ``tol_abs``, ``iterations``, ``seconds``.
+        ``residuals`` (d,), ``tol_abs``, ``iterations``, ``seconds``,
+        ``lobpcg`` (``"own"`` or ``"scipy"`` when the solver is LOBPCG, else None).
     """
     params = params or SegmentParams()
     with blas_threads(params):
@@ -260,6 +420,7 @@ def _eigenmap(W, n_dims, params):
             info.update(
                 solver=solver, residuals=res, tol_abs=tol_abs, iterations=it, converged=ok,
                 seconds=time.perf_counter() - t0,
+                lobpcg=("own" if _own_lobpcg(params) else "scipy") if solver == "lobpcg" else None,
             )
             return fix_signs(Y), lam, info
     raise EigenbodyError(

@@ -55,6 +55,12 @@ class SegmentParams:
     """Use the coarse-grid start only for graphs of at least this many nodes."""
     extra_vectors: int = 2
     """Additional eigenvectors LOBPCG carries in its block (better convergence; dropped after)."""
+    own_lobpcg_below_tol: float = 1e-2
+    """For ``residual_tol`` below this, LOBPCG is segment's own block iteration (``_eigen._lobpcg_wanted``): it
+    stops when the d wanted pairs converge (scipy's ``lobpcg`` also waits for the ``extra_vectors``) and applies
+    a block Jacobi V-cycle on the same AMG hierarchy; at 1e-6 on 60k voxels 10 iterations instead of 27, the
+    solve 1.9x faster (docs/segment.md "Speed"). At or above it (the default ``residual_tol``) scipy's
+    ``lobpcg``, whose segmentations section 2 validates. 0: always scipy's; inf: always our own."""
     blas_threads: int | None = 1
     """BLAS threads while solving and growing: the blocks are small, and extra threads only
     contend (10x slower setup measured on a shared 2-core machine). None keeps the default."""
@@ -293,6 +299,10 @@ class SegmentParams:
             )
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")
+        if not self.own_lobpcg_below_tol >= 0:
+            raise EigenbodyError(
+                f"SegmentParams.own_lobpcg_below_tol: expected >= 0 (inf allowed), got {self.own_lobpcg_below_tol}"
+            )
 
     def as_dict(self) -> dict:
         return asdict(self)
