@@ -234,6 +234,33 @@ class SegmentParams:
     not a limb lying against the trunk)."""
     extend_max_length: float = 20.0
     """... at most this many end radii along the axis."""
+    fork_chains: bool = False
+    """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
+    side by side: the legs) past the crotch, where their growing stopped, through the free nodes their own
+    tube explains: the top of each thigh beside the pelvis, up to the hip joint (departure O,
+    ``segment/_fork.py``). The tube's axis and radius come from the chain's attached half; a node joins when
+    the body there is no deeper than the tube allows (deeper: the pelvis). Off by default: on exact voxels
+    the 24 open cases' trunk purity rises 0.889 -> 0.913 (mean; limbs stay >= 0.95), on the standard suite's
+    carves label accuracy 82.1 -> 82.2 % but the joint median 31.9 -> 32.9 mm (knees placed on the longer
+    leg curves: open 24.7 -> 27.3 mm)."""
+    fork_axis_fraction: float = 0.5
+    """... the tube's axis and radius are fitted to this fraction of the chain's nodes at its attached end."""
+    fork_max_radius_ratio: float = 1.15
+    """... two chains form a fork only when their tube radii differ by at most this ratio (legs 1.00-1.07; a
+    head's tube is 1.18-1.43 times an arm's)."""
+    fork_max_gap: float = 2.5
+    """... and their attached end points lie within this multiple of the two radii summed (legs 1.1-1.7; the
+    arms are a shoulder width apart, 3-5)."""
+    fork_min_cos: float = 0.1
+    """... and their axes point the same way: cosine at least this."""
+    fork_cap_length: float = 0.5
+    """... the tube runs on this many radii past the chain's end, then closes with a hemisphere."""
+    fork_max_excess: float = 0.75
+    """... a free node joins when its body depth exceeds the tube's depth there by at most this many node
+    spacings."""
+    fork_max_end_excess: float = 0.85
+    """... a chain whose own end zone is already deeper than its tube (90th percentile of the excess above
+    this, node spacings: it has reached the pelvis) is not continued."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3

@@ -11,6 +11,7 @@ import scipy.sparse as sp
 from capture import EigenbodyError
 
 from ._eigen import blas_threads, laplacian_eigenmap
+from ._fork import continue_forks
 from ._graph import build_graph, connected_components, contact_edges, drop_edges
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
@@ -234,6 +235,9 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         depth = _node_depth(idx)
         info["extended_chains"] = _extend_chains(idx, W, segid, site, types, n_grown, depth, p,
                                                  p.merge_end_fraction)
+    if p.fork_chains:
+        depth = _node_depth(idx) if depth is None else depth
+        info["fork_chains"] = continue_forks(idx, W, segid, site, types, n_grown, depth, p)
     n_thin = 0
     radii: list = []
     if p.thin_part_radius_m > 0 or p.thin_part_radius_fraction > 0:
