@@ -123,6 +123,20 @@ class SegmentParams:
     random_subject(3) six pure chains (exact voxels; docs/segment.md, G); off until measured end to end."""
     contact_grow_hops: int = 1
     """... that neighbourhood, in grid hops from the contact edges' nodes (0: off)."""
+    clasp_split: bool = True
+    """Split a grown Type 1 chain that is two limbs joined at their tips (clasped hands: the loop's far end is
+    the contact, and growing from it takes both forearms as one chain) into its two limbs, each a Type 1 chain
+    with its free end at the contact (departure P, ``segment/_contact.py``). Standard suite: hands_clasped
+    registered correctly in 3 of 4 frames (0 before), no other frame changed."""
+    clasp_end_fraction: float = 0.3
+    """... the share of the chain's nodes, at its attached end (largest site values), that is tested."""
+    clasp_min_share: float = 0.25
+    """... two limbs when that zone is two connected pieces, the smaller holding at least this share of it ..."""
+    clasp_min_flatness: float = 3.5
+    """... or when it is one plate (a visual hull fills the V between the forearms): at least this many times
+    wider than thick across the chain's axis (clasped forearms 3.6-5.1; limbs, heads 1.0-3.3) ..."""
+    clasp_min_widening: float = 1.5
+    """... and at least this many times wider than the chain's free end zone (a V opening from the contact)."""
     spline_knots: int = 24
     """The d-D spline is fitted to at most this many bins of nodes (means over t), for speed."""
     linearity_min: float = 0.9

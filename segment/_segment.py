@@ -10,6 +10,7 @@ import scipy.sparse as sp
 
 from capture import EigenbodyError
 
+from ._contact import split_clasped_chains
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
 from ._graph import build_graph, connected_components, contact_edges, drop_edges
@@ -215,6 +216,13 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         except EigenbodyError:
             break
         Z = Yr * np.sqrt(sub.size)
+    clasp_pairs = []
+    if p.clasp_split:
+        # two limbs joined at their tips (clasped hands) grown as one chain: split it (departure P)
+        info["clasp_split"] = split_clasped_chains(W, pts, segid, site, types, len(types), p)
+        for rec in info["clasp_split"]:
+            chains_info.append(dict(chains_info[rec["chain"]], split_from=rec["chain"]))
+            clasp_pairs.append(rec["pair"])
     reason = "; ".join(reasons)
     timings["grow"] = time.perf_counter() - t2
     info["stop_reason"] = reason
@@ -282,7 +290,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         info["thin_parts_attached"] = attached
         info["n_thin_part_segments"] = n_thin  # pieces left as segments of their own
     if p.merge_broken_chains:
-        merged = _merge_broken_chains(W, segid, site, types, n_grown, p.merge_end_fraction)
+        merged = _merge_broken_chains(W, segid, site, types, n_grown, p.merge_end_fraction, clasp_pairs)
         n_grown -= len(merged)
         info["merged_chains"] = merged
     segments = tuple(
@@ -596,7 +604,7 @@ def _end_contacts(W, segid, site, sid, frac):
     return out
 
 
-def _merge_broken_chains(W, segid, site, types, n_grown, frac) -> list:
+def _merge_broken_chains(W, segid, site, types, n_grown, frac, apart=()) -> list:
     """Join two grown chains that meet end to end with no other segment there (a limb broken at a bend).
 
     Chains A and B are merged when an end zone of A touches B only (no other
@@ -606,10 +614,12 @@ def _merge_broken_chains(W, segid, site, types, n_grown, frac) -> list:
     junction (limb and trunk) the remainder touches the ends, so it is never
     merged. The merged chain runs from A's other end to B's other end, Type 1
     when one of those is a free end. Modifies ``segid``, ``site`` and ``types``
-    in place; returns the (kept id, merged id) pairs.
+    in place; returns the (kept id, merged id) pairs. ``apart``: (node, node)
+    pairs whose two chains are never merged (the halves of a split clasp, P).
     """
     merged = []
     while True:
+        keep_apart = {frozenset((int(segid[i]), int(segid[j]))) for i, j in apart}
         ends = [_end_contacts(W, segid, site, i, frac) for i in range(len(types))]
         found = None
         for a in range(n_grown):
@@ -619,6 +629,8 @@ def _merge_broken_chains(W, segid, site, types, n_grown, frac) -> list:
                     continue
                 b = max(ca, key=ca.get)
                 if b >= n_grown or b == a or ca[b] < 10 or sum(ca.values()) - ca[b] > 0.1 * ca[b]:
+                    continue
+                if frozenset((a, b)) in keep_apart:
                     continue
                 for eb in (0, 1):
                     cb = ends[b][eb]
