@@ -234,10 +234,11 @@ def _lobpcg_wanted(L, X, M, B, d: int, residual_tol: float, maxiter: int):
     scipy's ``lobpcg`` stops only when every vector of its block has
     converged, the ``extra_vectors`` too, which converge slowest: at a
     residual of 1e-6 on a 60k-voxel body the six wanted pairs were there after
-    about 10 iterations and the extra two after 27. This iteration carries the
-    same block ``X`` (d wanted + extra columns), preconditions only the
-    columns not yet converged (soft locking) with ``M`` applied to the whole
-    block at once, keeps the basis ``[X, W, P]`` orthonormal, and stops when
+    about 12 of scipy's iterations, the two extra ones after 15 and 27. This
+    iteration carries the same block ``X`` (d wanted + extra columns),
+    preconditions only the columns not yet converged (soft locking) with ``M``
+    applied to the whole block at once, keeps the basis ``[X, W, P]``
+    orthonormal, and stops when
     the first d residuals ``||L x - theta x||`` are below
     ``_OWN_TOL_FACTOR * residual_tol * theta_d`` (``theta_d``, the current
     Ritz value, bounds ``lambda_d`` from above). Every iterate is kept
