@@ -39,6 +39,7 @@ purity of each chain against synth's labels.
     python benchmarks/bench_segment.py --open-cases [--set contact_edge_ratio=0 merge_broken_chains=False]
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
     python benchmarks/bench_segment.py --quick --sizes --body-voxel-m 0.0144   # bodies at 1.44 cm (~20k voxels), no eigen table
+    python benchmarks/bench_segment.py --residual-plot docs/segment/lobpcg_residuals_60k.png   # LOBPCG residuals
 """
 
 from __future__ import annotations
@@ -462,6 +463,61 @@ def open_cases(overrides: dict) -> None:
     print("  ".join(f"{names[k]} min {min(v):.3f} mean {np.mean(v):.3f}" for k, v in per.items() if v))
 
 
+def residual_plot(path: str, target: int = 60000, tight: float = 1e-6, d: int = 6) -> None:
+    """PNG of the LOBPCG residual histories to ``tight``: scipy's ``lobpcg`` against segment's own iteration.
+
+    The same body, hierarchy and coarse-level start as ``laplacian_eigenmap``; ours is re-run with
+    ``maxiter`` 0, 1, 2, ... (deterministic) to read its iterates.
+    """
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import segment._eigen as E
+
+    vs = 0.02 * (VOXELS_AT_2CM / target) ** (1 / 3)
+    idx, _, _ = body_nodes("star", vs)
+    W = build_graph(idx, 26)
+    p = SegmentParams(n_dims=d, residual_tol=tight)
+    m = d + p.extra_vectors
+    with blas_threads(p):
+        L, B = laplacian(W), E._null_basis(W)
+        ml = E._amg_preconditioner(L, p.amg_shift * float(L.diagonal().max()), p.seed)
+        mu, Xc = E._coarse_problem(L, ml, B, m, p.seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            hist = sla.lobpcg(L, Xc, M=ml.aspreconditioner(cycle="V"), Y=B, tol=0.3 * tight * mu[d - 1],
+                              maxiter=1000, largest=False, retResidualNormsHistory=True)[2]
+        h_scipy = np.array(hist) / mu[d - 1]
+        M, h_own = E._block_vcycle(ml, p.seed), []
+        for k in range(1000):
+            th, X, it = E._lobpcg_wanted(L, Xc, M, B, d, tight, k)
+            if it < k:
+                break
+            h_own.append(np.linalg.norm(L @ X - X * th, axis=0) / th[d - 1])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, h, tol, title in ((axes[0], h_scipy, 0.3, f"scipy lobpcg (stops when all {m} converge)"),
+                              (axes[1], np.array(h_own), 0.5, f"ours (stops when the {d} wanted converge)")):
+        for j in range(h.shape[1]):
+            ax.semilogy(h[:, j], "-o" if j < d else "--x", ms=3, color=f"C{j}",
+                        label=f"pair {j + 1}" if j < d else f"extra {j + 1}")
+        ax.axhline(tol * tight, color="k", lw=0.8, ls=":")
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("iteration")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("residual / lambda_d")
+    axes[1].legend(fontsize=7, ncol=2)
+    fig.suptitle(f"LOBPCG residuals to {tight:.0e}, star body, {W.shape[0]} voxels (coarse-level start; dotted: "
+                 "stopping tolerance)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    print(f"{path}: scipy {h_scipy.shape[0]} residual rows, ours {len(h_own)}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="20k and 60k voxels, three poses")
@@ -481,11 +537,16 @@ def main(argv=None) -> int:
     ap.add_argument("--figures", metavar="DIR", help="write the docs/segment.md pictures and the before/after table")
     ap.add_argument("--contact", metavar="DIR", nargs="?", const="",
                     help="every synth pose with the thin-part split off and on (and its pictures into DIR)")
+    ap.add_argument("--residual-plot", metavar="PNG",
+                    help="LOBPCG residual histories at 60k voxels to --tight: scipy's lobpcg and ours, to this PNG")
     ap.add_argument("--open-cases", action="store_true",
                     help="every open pose x default and random subjects 1-3: chains and purity per part")
     ap.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE",
                     help="SegmentParams overrides for --open-cases (e.g. contact_edge_ratio=0)")
     args = ap.parse_args(argv)
+    if args.residual_plot:
+        residual_plot(args.residual_plot, tight=args.tight, d=args.dims)
+        return 0
     if args.open_cases:
         import ast
 
