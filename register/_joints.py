@@ -11,7 +11,8 @@ from ._model import BodyModel, JointSpec
 from ._params import RegisterParams
 from ._records import Candidate
 
-__all__ = ["skeleton_of", "estimate_joints", "point_at_fraction", "bend_point"]
+__all__ = ["skeleton_of", "estimate_joints", "joint_scale", "level_length", "point_at_fraction",
+           "bend_point"]
 
 
 def skeleton_of(seg: Segmentation, model: BodyModel, cand: Candidate, chains: list[Chain]):
@@ -106,6 +107,21 @@ def sub_curve(curve: np.ndarray, upto_m: float) -> np.ndarray:
     return out if len(out) >= 2 else np.stack([curve[0], end])
 
 
+def from_point(curve: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """The curve (s, 3) from the point of it nearest ``point`` (3,) on to its end.
+
+    The nearest point is found on the polyline's segments, not only its samples.
+    """
+    a, b = curve[:-1], curve[1:]
+    ab = b - a
+    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    t = np.clip(np.einsum("ij,ij->i", point - a, ab) / den, 0.0, 1.0)
+    q = a + t[:, None] * ab
+    i = int(np.argmin(np.linalg.norm(q - point, axis=1)))
+    out = np.concatenate([q[i][None], curve[i + 1:]], axis=0)
+    return out if len(out) >= 2 else curve[-2:].copy()
+
+
 def _proximal_joint_of(spec: JointSpec, others: dict | None):
     """The found joint of kind along/proximal on the same part (set by estimate_joints)."""
     if not others:
@@ -146,7 +162,14 @@ def joint_position(spec: JointSpec, curve: np.ndarray, stature_m: float,
         chord_end = 1.0
     start = _proximal_joint_of(spec, others)
     c_fallback = c
-    if start is not None and _arc_position(c, start) <= 0.0 and np.linalg.norm(start - c[0]) > 1e-9:
+    if start is not None and params.bend_from_proximal_joint and _arc_position(c, start) > 0.0:
+        # the chain runs on past the proximal joint (a leg chain continued past the crotch
+        # to the hip): the bend and the straight fallback are read off the curve from
+        # the proximal joint on, so that where segmentation stops the chain does not move
+        # the window, the chord or the fallback fraction
+        c = from_point(c, start)
+        c_fallback = c
+    elif start is not None and _arc_position(c, start) <= 0.0 and np.linalg.norm(start - c[0]) > 1e-9:
         # a straight limb falls back to a fraction of the way from the proximal joint
         # (which may lie past the chain's end) to the chord joint
         c_fallback = np.concatenate([start[None], c], axis=0)
@@ -195,6 +218,80 @@ def level_point(spec: JointSpec, curve: np.ndarray, root_end: np.ndarray, into_r
     if a <= 0 or disc < 0:
         return None
     return centre + ((-b + np.sqrt(disc)) / a) * d
+
+
+def level_length(curve: np.ndarray, root_end: np.ndarray, into_root: np.ndarray,
+                 min_cos: float) -> float | None:
+    """Arc length of a limb's curve from its distal end up to the level of the root's end.
+
+    ``curve`` (s, 3), proximal -> distal, world metres; ``root_end`` (3,): the
+    root's end at the limb's proximal junction; ``into_root`` (3,): unit vector
+    from it along the root's chord. The level is the height of ``root_end``
+    along ``into_root``. A curve that passes the level (a leg chain continued
+    past the crotch) is cut there; one that stops below it is prolonged
+    straight on along its proximal fifth. ``None`` where the curve does not
+    rise towards the level (its proximal fifth within ``arccos(min_cos)`` of
+    perpendicular to the chord: a thigh raised forward, sitting).
+    """
+    s = _cumlen(curve)
+    if len(curve) < 3 or s[-1] <= 0:
+        return None
+    h = (curve - root_end) @ into_root
+    above = np.nonzero(h > 0.0)[0]
+    d = end_tangent(curve, "proximal", 0.2)
+    cos = float(d @ into_root)
+    if cos < min_cos:
+        return None
+    if len(above) == 0:
+        return float(s[-1] + (-h[0]) / cos)
+    i = int(above.max())
+    if i + 1 >= len(curve):
+        return None
+    f = h[i] / max(h[i] - h[i + 1], 1e-12)
+    return float(s[-1] - (s[i] + f * (s[i + 1] - s[i])))
+
+
+def joint_scale(model: BodyModel, skel: dict[str, np.ndarray], part_lengths_m: dict[str, float],
+                params: RegisterParams) -> float:
+    """The scale (metres) the joint rules' ratios multiply: a stature fitted to limb lengths.
+
+    The weighted mean, over the registered parts, of ``log(length /
+    length.median_ratio)`` (weight ``1 / sigma**2``), i.e. the stature the
+    chain lengths imply (``terms["chain_scale_m"]``). With
+    ``RegisterParams.joint_scale_level_gain`` > 0, a part whose proximal joint
+    has a ``level_ratio`` rule (the legs) counts by its :func:`level_length`
+    (from its distal end to the level of the root's end at its junction,
+    prior median ``median_ratio * gain``) instead of its chain's length, so
+    that where segmentation stops the leg chain (at the crotch, or past it to
+    the hip with segment's ``fork_chains``) does not move every joint (where the
+    level length is undefined or differs from the chain's length by more than
+    half, the chain's length is used).
+
+    ``part_lengths_m``: chain length per registered part name (metres).
+    """
+    gain = params.joint_scale_level_gain
+    leveled = {j.part for j in model.joints if j.level_ratio is not None and j.part != model.root.name}
+    root = skel.get(model.root.name)
+    num = den = 0.0
+    for name, length in part_lengths_m.items():
+        spec = model.part(name)
+        log_med = np.log(spec.length.median_ratio)
+        L = float(length)
+        curve = skel.get(name)
+        if gain > 0 and name in leveled and root is not None and len(root) >= 2 and curve is not None:
+            at_start = spec.proximal_junction == model.root.proximal_junction
+            end, other = (root[0], root[-1]) if at_start else (root[-1], root[0])
+            n = float(np.linalg.norm(other - end))
+            ll = level_length(curve, end, (other - end) / n, params.joint_scale_level_min_cos) \
+                if n > 0 else None
+            if ll is not None and abs(np.log(ll / L)) < np.log(1.0 + params.joint_scale_level_max_change):
+                L, log_med = ll, log_med + np.log(gain)
+        if L <= 0:
+            continue
+        w = 1.0 / spec.length.sigma ** 2
+        num += w * (np.log(L) - log_med)
+        den += w
+    return float(np.exp(num / den)) if den > 0 else float("nan")
 
 
 def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: float,

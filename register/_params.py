@@ -153,6 +153,39 @@ class RegisterParams:
     stature is straight: its bend joint (elbow, knee) falls back to the model's
     arc-length fraction."""
 
+    bend_from_proximal_joint: bool = False
+    """Where a limb's chain runs on past its proximal joint (the hip, when segment's
+    ``fork_chains`` continues the leg chains past the crotch), its ``bend`` joint (the
+    knee) is read off the curve from the proximal joint on: the bend window, the chord
+    and the straight limb's ``fraction`` then start at the hip wherever the chain
+    starts (off: at the chain's start). Off by default, like segment's
+    ``fork_chains``; meant to be switched on with it, together with
+    ``joint_scale_level_gain`` (docs/register.md, "Leg chains that reach the
+    hip")."""
+
+    joint_scale_level_gain: float = 0.0
+    """The joint rules' scale (``Registration.info["joint_scale_m"]``, the stature
+    the chain lengths imply) counts a limb whose proximal joint has a
+    ``level_ratio`` rule (the legs) by its length from its distal end to the
+    level of the trunk chain's pelvis end, its prior median taken this many
+    times the part's ``length.median_ratio``, instead of by its chain's
+    length: where segmentation stops the leg chain (at the crotch, or past it
+    to the hip with segment's ``fork_chains``) then does not move every joint.
+    0 (the default): the chain lengths (``register._joints.joint_scale``). The
+    value to use with ``fork_chains`` is 1.043, the median ratio of that length
+    to the chain's length on the standard suite with ``fork_chains`` off; on
+    truth segmentations it moves the hips 59 -> 63 mm (test_register_synth's
+    limit 60), hence off (docs/register.md, "Leg chains that reach the hip")."""
+
+    joint_scale_level_min_cos: float = 0.3
+    """... a leg chain that stops below that level is prolonged along its proximal
+    fifth when that rises at least this cosine towards the level; otherwise (a
+    thigh held level, sitting) its chain length counts."""
+
+    joint_scale_level_max_change: float = 0.25
+    """... and so does a leg whose level length differs from its chain's length by
+    more than this fraction (either way)."""
+
     side_min_offset_ratio: float = 0.01
     """A forward cue (feet, knee bend) counts only when its offset is at least
     this times the stature; the left/right call is confident when a cue counts

@@ -40,6 +40,7 @@ from segment import ChainEnd, Segmentation
 
 from ._chains import Chain, build_chains, connection_table
 from ._joints import estimate_joints, skeleton_of
+from ._joints import joint_scale as joint_scale_of
 from ._labels import _spacing, fill_labels
 from ._model import BodyModel, default_body_model
 from ._params import RegisterParams
@@ -733,7 +734,10 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     # that scale (the chain-only fit), which follows a subject's limbs where its proportions
     # differ (a child's limbs are shorter for its height), while stature_m is the better
     # estimate of the height (volume and chains)
-    joint_scale = float(best.terms.get("chain_scale_m", stature))
+    joint_scale = joint_scale_of(model, skel, {k: v["length_m"] for k, v in best.terms["parts"].items()},
+                                 params)
+    if not np.isfinite(joint_scale):
+        joint_scale = float(best.terms.get("chain_scale_m", stature))
     joints = estimate_joints(model, skel, joint_scale, params)
     labels, refine_info = refine_junction_labels(pts, labels, model, skel, joints, stature, params,
                                                  seg.node_index, _spacing(seg))

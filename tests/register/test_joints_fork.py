@@ -1,0 +1,66 @@
+"""Joint rules for leg chains that reach the hip (segment's ``fork_chains``) as well as for chains that stop at
+the crotch: the joint scale counts each leg by its length to the trunk's pelvis level
+(``RegisterParams.joint_scale_level_gain``) and the knee is read off the leg from the hip on
+(``RegisterParams.bend_from_proximal_joint``)."""
+
+import numpy as np
+import pytest
+
+import register
+from segment import SegmentParams, segment_nodes
+
+# both off by default (with segment's fork_chains); the values meant to go with fork_chains on
+NEW = register.RegisterParams(joint_scale_level_gain=1.043, bend_from_proximal_joint=True)
+OLD = register.RegisterParams()
+LEG_JOINTS = ("left_knee", "right_knee", "left_ankle", "right_ankle")
+
+
+def _voxel_body(pose):
+    import synth
+
+    body = synth.pose_body(synth.default_subject(), pose)
+    origin, occ, _lab = synth.voxelize_body(body, 0.02)
+    idx = np.argwhere(occ).astype(np.int64)
+    return body, idx, origin + 0.02 * idx
+
+
+def _errors_mm(reg, body):
+    return {k: 1000.0 * float(np.linalg.norm(reg.joints_world[k] - body.joints_world[k])) for k in reg.joints_world}
+
+
+@pytest.mark.parametrize("pose", ["t_pose", "a_pose"])
+def test_leg_joints_do_not_move_where_the_leg_chain_reaches_the_hip(pose):
+    # default subject, exact 2 cm voxels: fork_chains continues the leg chains 4-6 cm past the crotch. By chain
+    # length the joint scale grows 2.5 % (T pose 1.734 -> 1.778 m) and the knees and ankles go 10-24 mm further
+    # off (a_pose knees 10 -> 34 mm); by length to the trunk's pelvis level it stays within 0.3 %, and the knees
+    # and ankles within 5-8 mm of the chains that stop at the crotch
+    body, idx, pts = _voxel_body(pose)
+    off = segment_nodes(idx, pts, SegmentParams(fork_chains=False))
+    on = segment_nodes(idx, pts, SegmentParams(fork_chains=True))
+    assert on.info.get("fork_chains"), "segment continued no leg chain: nothing to test"
+    results = {}
+    for name, params in (("new", NEW), ("old", OLD)):
+        r_off, r_on = register.register(off, None, params), register.register(on, None, params)
+        assert r_off.ok and r_on.ok
+        s_off, s_on = r_off.info["joint_scale_m"], r_on.info["joint_scale_m"]
+        e_off, e_on = _errors_mm(r_off, body), _errors_mm(r_on, body)
+        worst = max(e_on[j] - e_off[j] for j in LEG_JOINTS)
+        results[name] = (abs(np.log(s_on / s_off)), worst, e_on)
+    scale_change, worst, e_on = results["new"]
+    assert scale_change < 0.01, results
+    assert worst < 10.0, results
+    assert max(e_on[j] for j in LEG_JOINTS) < 30.0, results
+    # the chain-length scale and the chain-start knee do not hold (the check can fail)
+    assert results["old"][0] > 0.02 or results["old"][1] >= 10.0, results
+
+
+def test_level_length_cuts_a_chain_past_the_level_and_prolongs_one_below_it():
+    from register._joints import level_length
+
+    up = np.array([0.0, 0.0, 1.0])
+    leg = np.stack([np.zeros(11), np.zeros(11), np.linspace(0.9, 0.0, 11)], axis=1)  # proximal -> distal
+    assert level_length(leg, np.array([0.0, 0.0, 0.8]), up, 0.3) == pytest.approx(0.8)
+    assert level_length(leg, np.array([0.0, 0.0, 1.0]), up, 0.3) == pytest.approx(1.0)
+    # a thigh held level does not rise to the trunk's end: no level length
+    flat = np.stack([np.linspace(0.0, 0.9, 11), np.zeros(11), np.full(11, 0.5)], axis=1)
+    assert level_length(flat, np.array([0.0, 0.0, 0.8]), up, 0.3) is None
