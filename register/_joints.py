@@ -10,6 +10,7 @@ from ._chains import Chain, oriented_curve
 from ._model import BodyModel, JointSpec
 from ._params import RegisterParams
 from ._records import Candidate
+from ._shoulder import trunk_point
 
 __all__ = ["skeleton_of", "estimate_joints", "joint_scale", "level_length", "point_at_fraction",
            "bend_point"]
@@ -295,10 +296,16 @@ def joint_scale(model: BodyModel, skel: dict[str, np.ndarray], part_lengths_m: d
 
 
 def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: float,
-                    params: RegisterParams) -> dict[str, np.ndarray]:
+                    params: RegisterParams, left_axis: np.ndarray | None = None,
+                    body_stature_m: float | None = None) -> dict[str, np.ndarray]:
     """Joints (name -> (3,) float64 world metres) for every joint whose part was found.
 
     Bend joints are computed last, so that their ``chord_joint`` is known.
+    ``stature_m``: the scale of the limb rules (the joint scale);
+    ``left_axis`` (3,): the subject's left (unit, world), None where unknown;
+    ``body_stature_m``: the registration's stature, the scale of the
+    ``trunk_lateral_ratio`` rules when ``params.trunk_joint_stature`` (default:
+    ``stature_m``).
     """
     out: dict[str, np.ndarray] = {}
     rank = {"bend": 2, "along": 1, "mean": 3}
@@ -339,6 +346,12 @@ def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: fl
                     # towards the junction)
                     centre, d, into = on_axis
                     p = centre + (float((p - centre) @ into) / float(d @ into)) * d
+        if spec.trunk_lateral_ratio is not None and params.trunk_joints and root is not None:
+            scale = body_stature_m if params.trunk_joint_stature and body_stature_m else stature_m
+            t = trunk_point(spec, model, curve, root, out, left_axis, scale,
+                            params.trunk_joint_probe_fraction)
+            if t is not None:
+                p = spec.trunk_weight * t + (1.0 - spec.trunk_weight) * p
         out[spec.name] = p
         if spec.kind in ("along", "proximal") and spec.part != model.root.name:
             out[f"__proximal__{spec.part}"] = p

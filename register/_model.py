@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 
@@ -174,6 +174,23 @@ class JointSpec:
     root's end at the part's proximal junction (hips towards the pelvis: the
     leg chain starts at the outside of the thigh's top, the hip joint sits
     further in).
+
+    ``trunk_lateral_ratio`` (``along`` / ``proximal`` joints of a non-root
+    part; the shoulders): the joint is placed from the root instead of the
+    part's chain (``register._shoulder.trunk_point``): from the *anchor* (the
+    root's end at the part's proximal junction, averaged with joint
+    ``trunk_anchor_joint`` when that was found, e.g. the neck read off the
+    head chain), ``trunk_up_ratio * stature`` along the root's chord towards
+    that end (negative: below it) and ``trunk_lateral_ratio * stature``
+    across it towards the part's side (the subject's left axis for a
+    left/right part). An arm chain that segmentation stops at the elbow (the
+    upper arm against the trunk) then does not move the shoulder. The point
+    is blended with the other rules' point, ``trunk_weight`` of the way
+    towards it (1 = the trunk point alone); off with
+    ``RegisterParams.trunk_joints``. With ``trunk_chain_radius_ratio``, a part
+    chain whose proximal end lies within that times the stature of the trunk
+    point (the arm chain reaches the shoulder) moves it ``trunk_chain_weight``
+    of the way to that end.
     """
 
     name: str
@@ -192,6 +209,15 @@ class JointSpec:
     level_weight: float = 1.0
     lateral_ratio: float | None = None
     level_on_axis: bool = False
+    trunk_lateral_ratio: float | None = None
+    trunk_up_ratio: float = 0.0
+    trunk_anchor_joint: str | None = None
+    trunk_weight: float = 1.0
+    trunk_chain_radius_ratio: float | None = None
+    trunk_chain_weight: float = 0.5
+
+
+_JOINT_DEFAULTS = {f.name: f.default for f in fields(JointSpec)}
 
 
 @dataclass(frozen=True)
@@ -378,6 +404,21 @@ def _validate(m: BodyModel) -> None:
                            f"(0, 1], found {j.axis_window}, {j.level_min_cos} and {j.level_weight}")
     jnames = {j.name: j for j in m.joints}
     for j in m.joints:
+        if j.trunk_lateral_ratio is not None:
+            if j.kind not in ("along", "proximal") or j.part == m.parts[0].name:
+                raise _err(m.name, f"joint {j.name!r}: trunk_lateral_ratio needs an 'along' or "
+                           f"'proximal' joint of a non-root part, found kind {j.kind!r} on part {j.part!r}")
+            if not 0.0 < j.trunk_weight <= 1.0 or not 0.0 <= j.trunk_chain_weight <= 1.0:
+                raise _err(m.name, f"joint {j.name!r}: trunk_weight must lie in (0, 1] and "
+                           f"trunk_chain_weight in [0, 1], found {j.trunk_weight!r} and "
+                           f"{j.trunk_chain_weight!r}")
+        if j.trunk_anchor_joint is not None:
+            o = jnames.get(j.trunk_anchor_joint)
+            if j.trunk_lateral_ratio is None or o is None or o.kind not in (
+                    "proximal", "distal", "from_distal", "fraction"):
+                raise _err(m.name, f"joint {j.name!r}: trunk_anchor_joint {j.trunk_anchor_joint!r} "
+                           "needs a trunk_lateral_ratio and must be a proximal/distal/from_distal/"
+                           "fraction joint (found before the trunk rule runs)")
         if j.chord_joint is not None:
             o = jnames.get(j.chord_joint)
             if o is None or o.part != j.part or o.kind in ("bend", "along", "mean"):
@@ -463,6 +504,16 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 level_weight=float(j.get("level_weight", 1.0)),
                 lateral_ratio=None if j.get("lateral_ratio") is None else float(j["lateral_ratio"]),
                 level_on_axis=j.get("level_on_axis", False),
+                trunk_lateral_ratio=None if j.get("trunk_lateral_ratio") is None
+                else float(j["trunk_lateral_ratio"]),
+                trunk_up_ratio=float(j.get("trunk_up_ratio", _JOINT_DEFAULTS["trunk_up_ratio"])),
+                trunk_anchor_joint=None if j.get("trunk_anchor_joint") is None
+                else str(j["trunk_anchor_joint"]),
+                trunk_weight=float(j.get("trunk_weight", _JOINT_DEFAULTS["trunk_weight"])),
+                trunk_chain_radius_ratio=None if j.get("trunk_chain_radius_ratio") is None
+                else float(j["trunk_chain_radius_ratio"]),
+                trunk_chain_weight=float(j.get("trunk_chain_weight",
+                                               _JOINT_DEFAULTS["trunk_chain_weight"])),
             )
             for j in d.get("joints", ())
         )

@@ -186,6 +186,27 @@ class RegisterParams:
     """... and so does a leg whose level length differs from its chain's length by
     more than this fraction (either way)."""
 
+    trunk_joints: bool = False
+    """Joints with a ``trunk_lateral_ratio`` rule (the shoulders) are placed from
+    the trunk (``register._shoulder``: a drop below the trunk's top, averaged
+    with the neck, and a half-width across it towards the arm's side) instead of
+    an arm's length back from the wrist; off: the ``along`` / ``lateral_ratio``
+    rules alone. Off by default: on, the standard suite's shoulders go 75 -> 33
+    mm (median) and every class gains, held out too, but the truth-segmentation
+    oracle's label accuracy (``_refine``'s junction labels follow the shoulder)
+    drops to 0.968 on star and run at 130 deg (> 0.97 wanted; docs/register.md)."""
+
+    trunk_joint_stature: bool = True
+    """... the trunk rule's ratios multiply the registration's stature (volume
+    and chains: the trunk's breadth follows the body's size); off: the joint
+    scale (``info["joint_scale_m"]``, the chain lengths' fit, which the
+    limb-length rules use)."""
+
+    trunk_joint_probe_fraction: float = 0.25
+    """... where no forward cue gave the subject's left axis, the arm's side is
+    the direction from the trunk's end to the point of the arm's curve at this
+    arc fraction."""
+
     side_min_offset_ratio: float = 0.01
     """A forward cue (feet, knee bend) counts only when its offset is at least
     this times the stature; the left/right call is confident when a cue counts

@@ -738,7 +738,8 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
                                  params)
     if not np.isfinite(joint_scale):
         joint_scale = float(best.terms.get("chain_scale_m", stature))
-    joints = estimate_joints(model, skel, joint_scale, params)
+    joints = estimate_joints(model, skel, joint_scale, params, left_axis=sides["left"],
+                             body_stature_m=stature)
     labels, refine_info = refine_junction_labels(pts, labels, model, skel, joints, stature, params,
                                                  seg.node_index, _spacing(seg))
     missing = tuple(best.terms["missing"])
