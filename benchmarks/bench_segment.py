@@ -5,9 +5,10 @@ voxel sizes that give about 20k, 60k and 200k voxels. Every method is held to
 ONE residual measure: the largest ``||L y - lambda y|| / lambda_d`` on the
 unnormalised ``L = D - W`` over the Rayleigh-Ritz pairs of ``L`` in the
 subspace the method returns (``common_residual``; for ours it is exactly the
-acceptance test ``<= residual_tol``). Per size, two targets of that measure:
-``SegmentParams.residual_tol`` (ours at its default) and ``--tight`` (1e-6,
-ours with ``residual_tol`` set to it). Per size and target it prints:
+acceptance test ``<= residual_tol``). Per size, the targets of that measure:
+1e-2 (the default ``residual_tol`` before 1e-6), ``SegmentParams.residual_tol``
+(ours at its default) and ``--tight`` (1e-6), ours with ``residual_tol`` set
+to each. Per size and target it prints:
 
 * graph building (``segment.build_graph``, 26-connectivity) in ms;
 * ``segment.laplacian_eigenmap`` (auto: LOBPCG + AMG, coarse-level start),
@@ -40,6 +41,7 @@ purity of each chain against synth's labels.
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
     python benchmarks/bench_segment.py --quick --sizes --body-voxel-m 0.0144   # bodies at 1.44 cm (~20k voxels), no eigen table
     python benchmarks/bench_segment.py --residual-plot docs/segment/lobpcg_residuals_60k.png   # LOBPCG residuals
+    python benchmarks/bench_segment.py --tolerance-study   # section 2's tolerance table (~10 min)
 """
 
 from __future__ import annotations
@@ -194,8 +196,9 @@ def bench_size(target: int, baselines: bool, d: int, tight: float, repeats: int)
     n = W.shape[0]
     L = laplacian(W)
     null = np.full(n, 1 / np.sqrt(n))
-    loose = SegmentParams().residual_tol
-    targets = (loose, tight)
+    # 1e-2: the default residual_tol before it was 1e-6 (scipy's lobpcg there), kept as the looser target
+    loose = max(1e-2, SegmentParams().residual_tol)
+    targets = tuple(sorted({loose, SegmentParams().residual_tol, tight}, reverse=True))
     row = {"n": n, "voxel_m": vs, "graph_s": t_graph, "targets": targets, "ours": {}, "repeats": repeats}
     row["other"] = {}
     for t in targets:
@@ -463,6 +466,160 @@ def open_cases(overrides: dict) -> None:
     print("  ".join(f"{names[k]} min {min(v):.3f} mean {np.mean(v):.3f}" for k, v in per.items() if v))
 
 
+# --tolerance-study: candidate (solver, residual_tol) settings, each written out in full (both
+# switches), so the table does not move when SegmentParams' defaults do.
+_INF = float("inf")
+TOL_CANDIDATES = {
+    "scipy 1e-2": dict(residual_tol=1e-2, own_lobpcg_below_tol=0.0),  # the default before 1e-6
+    "own 1e-2": dict(residual_tol=1e-2, own_lobpcg_below_tol=_INF),
+    "own 3e-3": dict(residual_tol=3e-3, own_lobpcg_below_tol=_INF),
+    "own 1e-3": dict(residual_tol=1e-3, own_lobpcg_below_tol=_INF),
+    "own 1e-4": dict(residual_tol=1e-4, own_lobpcg_below_tol=_INF),
+    "own 1e-5": dict(residual_tol=1e-5, own_lobpcg_below_tol=_INF),
+    "own 1e-6": dict(residual_tol=1e-6, own_lobpcg_below_tol=_INF),
+}
+TOL_CONVERGED = {  # the reference solutions: two solvers, two tight tolerances
+    "own 1e-6": TOL_CANDIDATES["own 1e-6"],
+    "own 1e-8": dict(residual_tol=1e-8, own_lobpcg_below_tol=_INF, lobpcg_maxiter=1000),
+    "scipy 1e-6": dict(residual_tol=1e-6, own_lobpcg_below_tol=0.0, lobpcg_maxiter=1000),
+    "scipy 1e-8": dict(residual_tol=1e-8, own_lobpcg_below_tol=0.0, lobpcg_maxiter=1000),
+}
+
+
+def _mirror_map(idx: np.ndarray):
+    """(n,) int64 index of each node's mirror node when the node set is exactly mirror-symmetric along a grid
+    axis (synth's default subject in a symmetric pose), else None."""
+    key = idx[:, 0] * 10**8 + idx[:, 1] * 10**4 + idx[:, 2]
+    order = np.argsort(key)
+    ks = key[order]
+    for ax in range(3):
+        for s in (-1, 0, 1):
+            r = idx.copy()
+            r[:, ax] = idx[:, ax].max() + idx[:, ax].min() + s - idx[:, ax]
+            kr = r[:, 0] * 10**8 + r[:, 1] * 10**4 + r[:, 2]
+            pos = np.clip(np.searchsorted(ks, kr), 0, ks.size - 1)
+            if np.all(ks[pos] == kr):
+                return order[pos]
+    return None
+
+
+def _tolerance_bodies(carves: bool):
+    """(name, group, node_index, points_world) of the study's bodies."""
+    open_poses = [k for k, v in synth.POSE_CLASS.items() if v == "open"]
+    out = []
+    for sub in (None, 1, 2, 3):
+        subj = synth.default_subject() if sub is None else synth.random_subject(sub)
+        for pose in open_poses:
+            origin, occ, _ = synth.voxelize_body(synth.pose_body(subj, pose), 0.02)
+            idx = np.argwhere(occ).astype(np.int64)
+            out.append((f"{pose} {'default' if sub is None else sub}", "2 cm", idx, origin + 0.02 * idx))
+    for pose in ("hands_on_hips", "arms_at_sides", "arms_crossed", "hand_on_head", "sit", "kneel", "wave"):
+        idx, pts, _ = body_nodes(pose, 0.02)
+        out.append((pose, "2 cm", idx, pts))
+    for pose in ("star", "t_pose", "hands_on_hips", "arms_at_sides"):
+        idx, pts, _ = body_nodes(pose, 0.0144)
+        out.append((pose, "1.44 cm", idx, pts))
+    if carves:  # the segmentation input of three quick-suite carves (silhouettes, 2 cm), default pipeline
+        from eigenbody import evaluation as ev
+        from eigenbody.config import default_config
+        from eigenbody.pipeline import load_model, run_frame
+
+        suite = ev.load_suite("quick")
+        cfg = ev.suite_config(suite, default_config())
+        model = load_model(cfg["pipeline"].model)
+        for case in suite.cases:
+            if case.pose in ("t_pose", "hands_on_hips", "arms_at_sides"):
+                cap, _ = ev._synth_case(case)
+                seg = run_frame(cap.rig, cap.frame(0), cfg, model).segmentation
+                out.append((f"carve {case.case_id}", "carve", seg.node_index, seg.points_world))
+    return out
+
+
+def tolerance_study(carves: bool = True) -> None:
+    """Segmentations at candidate tolerances against converged ones (section 2's table), and their times.
+
+    Each body is segmented (``segment_nodes``) with every candidate of ``TOL_CANDIDATES`` and every reference
+    of ``TOL_CONVERGED``, in an order rotated from body to body, in one process. Agreement is the adjusted Rand
+    index of the segment ids, made mirror-invariant on exactly symmetric bodies (the larger of the ARI against
+    the reference and against the reference reflected: which of two mirror-image limbs takes contested nodes
+    is a tie that any rounding decides). A candidate's score is its best agreement with any converged solution
+    other than itself; "floor" is the lowest agreement between two converged solutions, i.e. what no tolerance
+    can improve. Times: the whole ``segment_nodes`` and the sum of its ``laplacian_eigenmap`` calls (contact
+    re-embeddings and sub-graph Fiedler vectors included), mean per body of each group.
+    """
+    from sklearn.metrics import adjusted_rand_score as ari
+
+    import segment._contact as seg_contact
+    import segment._segment as seg_segment
+
+    eig_s = [0.0]
+    orig = seg_segment.laplacian_eigenmap
+
+    def eigen_timed(*a, **kw):
+        t = time.perf_counter()
+        try:
+            return orig(*a, **kw)
+        finally:
+            eig_s[0] += time.perf_counter() - t
+
+    runs = {**TOL_CANDIDATES, **TOL_CONVERGED}
+    names = list(runs)
+    print(f"tolerance study: {len(runs)} settings per body; load average at start "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+    bodies = _tolerance_bodies(carves)
+    rows, times = [], {}
+    seg_segment.laplacian_eigenmap = seg_contact.laplacian_eigenmap = eigen_timed
+    try:
+        for bi, (name, group, idx, pts) in enumerate(bodies):
+            k = bi % len(names)
+            ids = {}
+            for sname in names[k:] + names[:k]:
+                eig_s[0] = 0.0
+                seg, t = timed(segment_nodes, idx, pts, SegmentParams(**runs[sname]))
+                ids[sname] = seg.segment_id
+                times.setdefault((group, sname), []).append((t, eig_s[0], seg.info["eigen"]["iterations"]))
+            m = _mirror_map(idx)
+
+            def agree(a, b, m=m):
+                x = ari(a, b)
+                return max(x, ari(a[m], b)) if m is not None else x
+
+            conv = list(TOL_CONVERGED)
+            floor = min(agree(ids[a], ids[b]) for i, a in enumerate(conv) for b in conv[i + 1:])
+            score = {c: max(agree(ids[r], ids[c]) for r in conv if r != c) for c in TOL_CANDIDATES}
+            plain = {c: ari(ids["own 1e-6"], ids[c]) for c in TOL_CANDIDATES}
+            rows.append((name, group, idx.shape[0], m is not None, floor, score, plain))
+            print(f"  {name:>26} {group:>7} {idx.shape[0]:6d} {'mirror' if m is not None else '':6} floor {floor:.4f}  "
+                  + " ".join(f"{c}: {v:.4f}" for c, v in score.items()), flush=True)
+    finally:
+        seg_segment.laplacian_eigenmap = seg_contact.laplacian_eigenmap = orig
+    cands = list(TOL_CANDIDATES)
+    print("\nbest (mirror-invariant) ARI against a converged solution; bodies where any value is below 1.0000")
+    print(f"| body | voxels | floor | {' | '.join(cands)} |")
+    print("|---|---|---|" + "---|" * len(cands))
+    for name, group, n, _, floor, score, _ in rows:
+        if min([floor, *score.values()]) < 0.99995:
+            print(f"| {name} ({group}) | {n} | {floor:.4f} | " + " | ".join(f"{score[c]:.4f}" for c in cands) + " |")
+    for lab, fn in (("min", min), ("mean", np.mean), ("bodies < 0.998", lambda v: int(np.sum(np.array(v) < 0.998)))):
+        f = fn([r[4] for r in rows])
+        vals = [fn([r[5][c] for r in rows]) for c in cands]
+        fmt = (lambda v: f"{v}") if lab.startswith("bodies") else (lambda v: f"{v:.4f}")
+        print(f"| {lab} ({len(rows)} bodies) | | {fmt(f)} | " + " | ".join(fmt(v) for v in vals) + " |")
+    vals = [min(r[6][c] for r in rows) for c in cands]
+    print("| plain ARI against own 1e-6, min | | | " + " | ".join(f"{v:.4f}" for v in vals) + " |")
+    print("\nmean time per body (s): whole segment_nodes / its eigen solves (main solve's iterations); "
+          "+/- against scipy 1e-2")
+    for group in dict.fromkeys(r[1] for r in rows):
+        base = np.mean([x[0] for x in times[(group, "scipy 1e-2")]])
+        line = []
+        for sname in names:
+            x = np.array(times[(group, sname)], dtype=float)
+            tot, eig, it = x.mean(axis=0)
+            line.append(f"{sname} {tot:.2f} ({100 * (tot / base - 1):+.0f} %) / {eig:.2f} ({it:.1f})")
+        print(f"  {group} ({len(times[(group, names[0])])} bodies): " + "; ".join(line))
+    print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+
+
 def residual_plot(path: str, target: int = 60000, tight: float = 1e-6, d: int = 6) -> None:
     """PNG of the LOBPCG residual histories to ``tight``: scipy's ``lobpcg`` against segment's own iteration.
 
@@ -543,7 +700,14 @@ def main(argv=None) -> int:
                     help="every open pose x default and random subjects 1-3: chains and purity per part")
     ap.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE",
                     help="SegmentParams overrides for --open-cases (e.g. contact_edge_ratio=0)")
+    ap.add_argument("--tolerance-study", action="store_true",
+                    help="segmentations at candidate residual_tol / LOBPCG settings against converged ones, and"
+                         " their times: 38 bodies, 11 settings each (~10 min)")
+    ap.add_argument("--no-carves", action="store_true", help="--tolerance-study without the three carved bodies")
     args = ap.parse_args(argv)
+    if args.tolerance_study:
+        tolerance_study(carves=not args.no_carves)
+        return 0
     if args.residual_plot:
         residual_plot(args.residual_plot, tight=args.tight, d=args.dims)
         return 0

@@ -37,13 +37,18 @@ class SegmentParams:
     """Graphs with at most this many nodes are solved densely (numpy eigh)."""
     arpack_max_nodes: int = 3000
     """Graphs up to this many nodes use ARPACK shift-invert; larger ones LOBPCG + AMG."""
-    residual_tol: float = 1e-2
+    residual_tol: float = 1e-6
     """Accept an eigenpair when ||L y - lambda y|| <= residual_tol * lambda_d (lambda_d: the largest kept).
 
     Relative to lambda_d, not to the spectrum's width: the kept eigenvalues are
     about 1e-3 of max(D_ii), so a width-relative tolerance would accept noise.
-    The segmentation is unchanged at 1e-6 (adjusted Rand index >= 0.997 on
-    synth poses; tests/segment/test_segment.py and docs/segment.md).
+    1e-6 is a converged solve: on 38 bodies (synth at 2 and 1.44 cm, three carves)
+    its segmentation is that of another converged solve (own or scipy LOBPCG at
+    1e-6 or 1e-8) up to mirror ties, and it costs no more than scipy's lobpcg
+    at 1e-2 did (our own LOBPCG, ``own_lobpcg_below_tol``: whole segmentation
+    4-9 % faster). Looser ones move boundaries by up to 1.2 % of the nodes (ARI
+    0.964 at 1e-2, 0.988 at 1e-4); tests/segment/test_segment.py and
+    docs/segment.md section 2.
     """
     lobpcg_maxiter: int = 300
     """LOBPCG iteration limit before falling back to ARPACK."""
@@ -59,8 +64,8 @@ class SegmentParams:
     """For ``residual_tol`` below this, LOBPCG is segment's own block iteration (``_eigen._lobpcg_wanted``): it
     stops when the d wanted pairs converge (scipy's ``lobpcg`` also waits for the ``extra_vectors``) and applies
     a block Jacobi V-cycle on the same AMG hierarchy; at 1e-6 on 60k voxels 10 iterations instead of 27, the
-    solve 1.9x faster (docs/segment.md "Speed"). At or above it (the default ``residual_tol``) scipy's
-    ``lobpcg``, whose segmentations section 2 validates. 0: always scipy's; inf: always our own."""
+    solve 1.9x faster (docs/segment.md "Speed"), so the default ``residual_tol`` uses it. At or above it
+    scipy's ``lobpcg`` (the path of the former default 1e-2). 0: always scipy's; inf: always our own."""
     blas_threads: int | None = 1
     """BLAS threads while solving and growing: the blocks are small, and extra threads only
     contend (10x slower setup measured on a shared 2-core machine). None keeps the default."""

@@ -386,14 +386,31 @@ def test_rotation_within_a_near_degenerate_pair(shapes, rng):
         assert _same_partition(seg.segment_id, rot.segment_id)
 
 
-def test_segmentation_stable_at_tighter_tolerance(shapes):
-    idx, pts, _ = shapes.synth_body("star", 0.025)
-    loose = segment_nodes(idx, pts, SegmentParams(solver="lobpcg"))
-    tight = segment_nodes(idx, pts, SegmentParams(solver="lobpcg", residual_tol=1e-6))
+@pytest.mark.parametrize(("pose", "voxel_size_m", "subject", "solver"), [
+    ("star", 0.025, None, "lobpcg"),  # 2.5 cm: below arpack_max_nodes, LOBPCG forced
+    ("t_pose", 0.02, 3, "auto"),
+    ("hands_on_hips", 0.02, None, "auto"),
+    ("star", 0.0144, None, "auto"),  # 20k voxels: the body where scipy's lobpcg at 1e-2 moved a leg's end (ARI 0.964)
+])
+def test_segmentation_stable_at_tighter_tolerance(shapes, pose, voxel_size_m, subject, solver):
+    """The default residual_tol's segmentation is the one at 1e-8 (docs/segment.md section 2's table).
+
+    The bodies are the ones where a looser tolerance moved a boundary (the 1.44 cm star, t_pose subject 3)
+    and two others; segmentations that differ between two converged solutions (mirror ties of symmetric
+    bodies, the head/arm boundary of arms_at_sides) are section 2's "floor", not tested here.
+    """
+    from sklearn.metrics import adjusted_rand_score
+
+    idx, pts, _ = shapes.synth_body(pose, voxel_size_m, subject)
+    p = SegmentParams(solver=solver)
+    loose = shapes.segment_body(pose, voxel_size_m, subject) if solver == "auto" else segment_nodes(idx, pts, p)
+    tight = segment_nodes(idx, pts, SegmentParams(solver=solver, residual_tol=1e-8, lobpcg_maxiter=1000))
+    assert loose.info["eigen"]["solver"] == tight.info["eigen"]["solver"] == "lobpcg"
     assert loose.info["eigen"]["converged"] and tight.info["eigen"]["converged"]
     assert tight.info["eigen"]["residuals"].max() < loose.info["eigen"]["tol_abs"]
     assert len(loose.segments) == len(tight.segments)
     assert _same_partition(loose.segment_id, tight.segment_id)
+    assert adjusted_rand_score(tight.segment_id, loose.segment_id) >= 0.998
 
 
 def test_segment_grid_and_dropped_components(shapes):
