@@ -94,7 +94,7 @@ def test_trunk_rule_fields_are_checked():
 
 # exact voxels of synth poses where the arm-length rule put the shoulders 6-33 cm off (measured:
 # default stand 80 / 80 mm, hands_on_hips 63 / 63, random_subject(1) hands_clasped 289 / 327;
-# trunk rule 28 / 28, 13 / 13, 35 / 35)
+# trunk rule 28 / 28, 20 / 20, 35 / 35)
 CASES = [(None, "stand"), (None, "hands_on_hips"), (1, "hands_clasped")]
 
 
