@@ -41,7 +41,7 @@ purity of each chain against synth's labels.
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
     python benchmarks/bench_segment.py --quick --sizes --body-voxel-m 0.0144   # bodies at 1.44 cm (~20k voxels), no eigen table
     python benchmarks/bench_segment.py --residual-plot docs/segment/lobpcg_residuals_60k.png   # LOBPCG residuals
-    python benchmarks/bench_segment.py --tolerance-study   # section 2's tolerance table (~10 min)
+    python benchmarks/bench_segment.py --tolerance-study   # section 2's tolerance table (~12 min)
 """
 
 from __future__ import annotations
@@ -535,7 +535,7 @@ def _tolerance_bodies(carves: bool):
     return out
 
 
-def tolerance_study(carves: bool = True) -> None:
+def tolerance_study(carves: bool = True, ab_repeats: int = 4) -> None:
     """Segmentations at candidate tolerances against converged ones (section 2's table), and their times.
 
     Each body is segmented (``segment_nodes``) with every candidate of ``TOL_CANDIDATES`` and every reference
@@ -545,7 +545,8 @@ def tolerance_study(carves: bool = True) -> None:
     is a tie that any rounding decides). A candidate's score is its best agreement with any converged solution
     other than itself; "floor" is the lowest agreement between two converged solutions, i.e. what no tolerance
     can improve. Times: the whole ``segment_nodes`` and the sum of its ``laplacian_eigenmap`` calls (contact
-    re-embeddings and sub-graph Fiedler vectors included), mean per body of each group.
+    re-embeddings and sub-graph Fiedler vectors included), mean per body of each group; then an alternating
+    A/B of the former default (scipy 1e-2) and ``SegmentParams()``, ``ab_repeats`` calls each per body.
     """
     from sklearn.metrics import adjusted_rand_score as ari
 
@@ -617,6 +618,29 @@ def tolerance_study(carves: bool = True) -> None:
             tot, eig, it = x.mean(axis=0)
             line.append(f"{sname} {tot:.2f} ({100 * (tot / base - 1):+.0f} %) / {eig:.2f} ({it:.1f})")
         print(f"  {group} ({len(times[(group, names[0])])} bodies): " + "; ".join(line))
+    # the study's times are one call per setting; the two that matter (the former and the current default), A/B
+    ab = {"scipy 1e-2": TOL_CANDIDATES["scipy 1e-2"], "default": {}}
+    print(f"\nA/B, alternating, {ab_repeats} calls each per body: scipy 1e-2 vs SegmentParams() "
+          f"(residual_tol {SegmentParams().residual_tol:.0e}); mean (median) per call, s")
+    seg_segment.laplacian_eigenmap = seg_contact.laplacian_eigenmap = eigen_timed
+    try:
+        for group in dict.fromkeys(r[1] for r in rows):
+            got = {k: [] for k in ab}
+            for _, g, idx, pts in bodies:
+                if g != group:
+                    continue
+                for rep in range(ab_repeats):
+                    for k in (list(ab) if rep % 2 == 0 else list(ab)[::-1]):
+                        eig_s[0] = 0.0
+                        _, t = timed(segment_nodes, idx, pts, SegmentParams(**ab[k]))
+                        got[k].append((t, eig_s[0]))
+            x = {k: np.array(v) for k, v in got.items()}
+            print(f"  {group}: " + "; ".join(
+                f"{k} total {v[:, 0].mean():.3f} ({np.median(v[:, 0]):.3f}) eigen {v[:, 1].mean():.3f} "
+                f"({np.median(v[:, 1]):.3f})" for k, v in x.items())
+                + f"; total {100 * (x['default'][:, 0].mean() / x['scipy 1e-2'][:, 0].mean() - 1):+.0f} %", flush=True)
+    finally:
+        seg_segment.laplacian_eigenmap = seg_contact.laplacian_eigenmap = orig
     print(f"load average at end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
 
 
@@ -702,11 +726,12 @@ def main(argv=None) -> int:
                     help="SegmentParams overrides for --open-cases (e.g. contact_edge_ratio=0)")
     ap.add_argument("--tolerance-study", action="store_true",
                     help="segmentations at candidate residual_tol / LOBPCG settings against converged ones, and"
-                         " their times: 38 bodies, 11 settings each (~10 min)")
+                         " their times: 38 bodies, 10 settings each, then an A/B of the former and current default with"
+                         " 2 x --repeats calls each (~12 min)")
     ap.add_argument("--no-carves", action="store_true", help="--tolerance-study without the three carved bodies")
     args = ap.parse_args(argv)
     if args.tolerance_study:
-        tolerance_study(carves=not args.no_carves)
+        tolerance_study(carves=not args.no_carves, ab_repeats=2 * args.repeats)
         return 0
     if args.residual_plot:
         residual_plot(args.residual_plot, tight=args.tight, d=args.dims)
