@@ -149,6 +149,12 @@ class SegmentParams:
     max_chain_spread: float = 0.006
     """A grown chain is kept only when the RMS distance of its nodes from its d-D spline is below this
     fraction of the spline's eigenspace length (a strong 1-D structure; departure, see docs)."""
+    spread_trim_min_fraction: float = 0.0
+    """A Type 1 chain that fails ``max_chain_spread`` keeps its longest part from the free end that passes,
+    down to this fraction of its nodes (a leg widened in eigenspace where a hand rests on its thigh;
+    departure Q); 0 rejects the whole chain (the paper's acceptance as in departure C)."""
+    spread_trim_step: float = 0.05
+    """... the fraction of the chain's nodes given back per try."""
     unassigned_fraction: float = 0.03
     """Stop when fewer than this fraction of the nodes is unassigned."""
     max_segments: int = 16
