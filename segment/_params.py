@@ -45,8 +45,9 @@ class SegmentParams:
     1e-6 is a converged solve: on 38 bodies (synth at 2 and 1.44 cm, three carves)
     its segmentation is that of another converged solve (own or scipy LOBPCG at
     1e-6 or 1e-8) up to mirror ties, and it costs no more than scipy's lobpcg
-    at 1e-2 did (our own LOBPCG, ``own_lobpcg_below_tol``: whole segmentation
-    4-9 % faster). Looser ones move boundaries by up to 1.2 % of the nodes (ARI
+    at 1e-2 did (our own LOBPCG, ``own_lobpcg_below_tol``; alternating A/B of the
+    whole segmentation: -2 % at 2 cm, -6 % at 1.44 cm and on carves, the eigen
+    solve +5-7 % at 1.44 cm). Looser ones move boundaries by up to 1.2 % of the nodes (ARI
     0.964 at 1e-2, 0.988 at 1e-4); tests/segment/test_segment.py and
     docs/segment.md section 2.
     """
