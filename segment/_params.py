@@ -150,12 +150,19 @@ class SegmentParams:
     max_chain_spread: float = 0.006
     """A grown chain is kept only when the RMS distance of its nodes from its d-D spline is below this
     fraction of the spline's eigenspace length (a strong 1-D structure; departure, see docs)."""
-    spread_trim_min_fraction: float = 0.0
-    """A Type 1 chain that fails ``max_chain_spread`` keeps its longest part from the free end that passes,
-    down to this fraction of its nodes (a leg widened in eigenspace where a hand rests on its thigh;
-    departure Q); 0 rejects the whole chain (the paper's acceptance as in departure C)."""
+    spread_trim_min_fraction: float = 0.3
+    """A Type 1 chain that fails ``max_chain_spread`` is still kept when its longest part from the free end
+    that passes holds at least this fraction of its nodes (a leg widened in eigenspace where a hand rests on
+    its thigh: bow, arms_crossed, arms_at_sides; departure Q); 0 rejects the whole chain (departure C)."""
     spread_trim_step: float = 0.05
     """... the fraction of the chain's nodes given back per try."""
+    spread_trim_min_norm: float = 0.9
+    """... only for a chain whose start has at least this fraction of the largest norm in eigenspace (the
+    longest limbs' free ends: on the standard suite's carves the legs trimmed start at 0.98-1.00, while
+    head chains mixed with the arms start at 0.59-0.68 and their passing prefixes are impure, 0.43-0.45)."""
+    spread_trim_keep_chain: bool = True
+    """... keep the whole chain when such a part passes (it certifies the limb; the widened rest is its thigh:
+    the legs kept whole are 0.96-1.00 pure); False keeps that part alone (the thigh goes to the trunk)."""
     unassigned_fraction: float = 0.03
     """Stop when fewer than this fraction of the nodes is unassigned."""
     max_segments: int = 16

@@ -506,16 +506,21 @@ def grow_chains(
         nodes, first = np.unique(nodes, return_index=True)
         t = t[first]
         spread = _chain_spread(Z, nodes, t, p)
-        if spread > p.max_chain_spread and seg_type == 1 and p.spread_trim_min_fraction > 0:
+        if (spread > p.max_chain_spread and seg_type == 1 and p.spread_trim_min_fraction > 0
+                and norms[x0] >= p.spread_trim_min_norm * norm_max):
             # a chain widened at its attached end (a hand on a thigh): keep its 1-D part (departure Q)
             sel = spread_prefix(Z, nodes, t, p.max_chain_spread, max(n0, p.min_segment_fraction * n_ref),
                                 p.spread_trim_min_fraction, p.spread_trim_step, _chain_spread, p)
             if sel is not None:
-                rec.stop_reasons.append(f"spread {spread:.4f} > {p.max_chain_spread}: kept the first "
-                                        f"{sel.size} of {nodes.size} nodes")
                 tried[nodes] = True
-                nodes, t = nodes[sel], t[sel]
-                spread = _chain_spread(Z, nodes, t, p)
+                spread = _chain_spread(Z, nodes[sel], t[sel], p)  # the part that certifies the chain
+                if p.spread_trim_keep_chain:
+                    rec.stop_reasons.append(f"spread above {p.max_chain_spread}: kept the whole chain, its "
+                                            f"first {sel.size} of {nodes.size} nodes pass")
+                else:
+                    rec.stop_reasons.append(f"spread above {p.max_chain_spread}: kept the first "
+                                            f"{sel.size} of {nodes.size} nodes")
+                    nodes, t = nodes[sel], t[sel]
         attempts.append((x0, lin, int(nodes.size), spread, rec.stop_reasons))
         if nodes.size < max(n0, p.min_segment_fraction * n_ref) or spread > p.max_chain_spread:
             # not a segment: never start from these nodes again, leave them free

@@ -3,8 +3,10 @@
 A hand resting on a thigh (``bow``, ``arms_crossed``, ``arms_at_sides`` of small subjects) widens
 the leg's curve in eigenspace where it is touched: the chain is a pure leg, but its spread (RMS
 distance from its own d-D spline over the spline's length) is 0.009-0.013, above
-``max_chain_spread`` (0.006), and the whole leg is rejected. Instead of rejecting such a chain,
-its longest part from the free end (smallest site values) whose spread passes is kept.
+``max_chain_spread`` (0.006), and the whole leg is rejected. Instead, when the chain starts at the far
+end of eigenspace (``spread_trim_min_norm``) and a long enough part of it from the free end (smallest
+site values, at least ``spread_trim_min_fraction`` of its nodes) passes, that part certifies it: the
+whole chain is kept (``spread_trim_keep_chain``, default) or that part alone.
 """
 
 from __future__ import annotations

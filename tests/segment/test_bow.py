@@ -1,8 +1,9 @@
-"""Departure Q (``spread_trim_min_fraction``): a leg widened in eigenspace by a hand on its thigh.
+"""Departure Q (``spread_trim_*``): a leg widened in eigenspace by a hand resting on its thigh.
 
 In ``bow`` of subject 3 (exact voxels, 2 cm) both leg chains are pure legs (0.97) but their spread
-(0.0107) fails ``max_chain_spread`` (0.006), so without the trim no leg chain is kept and the legs
-end up in the trunk's remainder (4 segments). With the trim each leg keeps its part from the foot.
+(0.0107) fails ``max_chain_spread`` (0.006): with the whole chain rejected (``spread_trim_min_fraction``
+= 0, departure C alone) no leg chain is kept and the legs end up in the trunk's remainder (4 segments).
+Their part from the foot passes, which certifies them: by default both legs are kept (6 segments).
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ import numpy as np
 
 from segment import SegmentParams
 
-ON = SegmentParams(spread_trim_min_fraction=0.3)
+OFF = SegmentParams(spread_trim_min_fraction=0.0)
+PREFIX = SegmentParams(spread_trim_keep_chain=False)
 
 
 def _legs(seg, lab):
@@ -23,20 +25,32 @@ def _legs(seg, lab):
     return out
 
 
-def test_bow_legs_kept_with_spread_trim(shapes):
+def _trims(seg):
+    return [r for c in seg.info["chains"] for r in c["stops"] if r.startswith("spread above")]
+
+
+def test_bow_leg_chains_kept_whole(shapes):
     _, _, lab = shapes.synth_body("bow", 0.02, 3)
-    seg = shapes.segment_body("bow", 0.02, 3, params=ON)
+    seg = shapes.segment_body("bow", 0.02, 3)
     assert seg.ok
     legs = _legs(seg, lab)
     assert sorted(k for k, _, _ in legs) == [5, 6], legs
-    assert all(p >= 0.95 and n >= 200 for _, p, n in legs), legs
+    assert all(p >= 0.95 and n >= 500 for _, p, n in legs), legs
     assert len(seg.segments) == 6
-    trimmed = [c for c in seg.info["chains"] if any("kept the first" in r for r in c["stops"])]
-    assert len(trimmed) == 2
+    assert len(_trims(seg)) == 2 and all("whole chain" in r for r in _trims(seg))
 
 
-def test_spread_trim_off_rejects_whole_chain(shapes):
-    # the default keeps departure C as it was: a chain over max_chain_spread is never kept in part
-    seg = shapes.segment_body("bow", 0.02, 3)
-    assert SegmentParams().spread_trim_min_fraction == 0.0
-    assert not any("kept the first" in r for c in seg.info["chains"] for r in c["stops"])
+def test_bow_leg_prefixes(shapes):
+    _, _, lab = shapes.synth_body("bow", 0.02, 3)
+    seg = shapes.segment_body("bow", 0.02, 3, params=PREFIX)
+    legs = _legs(seg, lab)
+    assert sorted(k for k, _, _ in legs) == [5, 6], legs
+    assert all(p >= 0.99 and 200 <= n < 500 for _, p, n in legs), legs  # the shanks, without the thighs
+
+
+def test_bow_without_the_trim_loses_the_legs(shapes):
+    # departure C alone: a chain over max_chain_spread is rejected whole
+    _, _, lab = shapes.synth_body("bow", 0.02, 3)
+    seg = shapes.segment_body("bow", 0.02, 3, params=OFF)
+    assert not _trims(seg)
+    assert not any(n >= 200 for _, _, n in _legs(seg, lab))
