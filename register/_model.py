@@ -20,6 +20,7 @@ own joints with its graph.
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, fields
 from importlib import resources
@@ -103,6 +104,16 @@ class PartSpec:
         head continues the trunk's line whatever the trunk's pose (bowing,
         lying), which the world-up prior cannot say. Weighted by
         ``RegisterParams.align_weight``; not for the root. ``None`` = no prior.
+    junction_keep_behind_radii : float or None
+        Junction label refinement (``register._refine``): the part's own
+        voxels (as the fill labelled them) go to the root only when they lie
+        more than this many times the part's tube radius behind its proximal
+        joint, along its bone. ``None``: those behind the refinement's plane
+        (``RegisterParams.junction_cut_ratio``) go. The human arms keep 1.5
+        radii: the upper arm ends in a rounded cap around the shoulder joint
+        (synth: a sphere of the shoulder's radius, deeper than the trunk's
+        there), which a plane through a well-placed shoulder would hand to the
+        trunk. Not for the root.
     """
 
     name: str
@@ -116,6 +127,7 @@ class PartSpec:
     rise: RisePrior | None = None
     volume: LogNormalPrior | None = None
     align: RisePrior | None = None
+    junction_keep_behind_radii: float | None = None
 
 
 @dataclass(frozen=True)
@@ -365,6 +377,14 @@ def _validate(m: BodyModel) -> None:
     if m.parts[0].align is not None:
         raise _err(m.name, f"part {m.parts[0].name!r}: the root has no 'align' prior (it is what "
                    "the other parts align to)")
+    if m.parts[0].junction_keep_behind_radii is not None:
+        raise _err(m.name, f"part {m.parts[0].name!r}: the root has no "
+                   "'junction_keep_behind_radii' (it is what the other parts are cut from)")
+    for p in m.parts:
+        c = p.junction_keep_behind_radii
+        if c is not None and not (isinstance(c, (int, float)) and math.isfinite(c) and c >= 0):
+            raise _err(m.name, f"part {p.name!r}: junction_keep_behind_radii must be a number "
+                       f">= 0 or null, found {c!r}")
     have = {m.parts[0].proximal_junction, m.parts[0].distal_junction}
     rest = list(m.parts[1:])
     while rest:
@@ -485,6 +505,8 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 rise=None if p.get("rise") is None else _rise(p["rise"], where + ".rise"),
                 volume=None if p.get("volume") is None else _prior(p["volume"], where + ".volume"),
                 align=None if p.get("align") is None else _rise(p["align"], where + ".align"),
+                junction_keep_behind_radii=None if p.get("junction_keep_behind_radii") is None
+                else float(p["junction_keep_behind_radii"]),
             ))
         joints = tuple(
             JointSpec(

@@ -186,15 +186,16 @@ class RegisterParams:
     """... and so does a leg whose level length differs from its chain's length by
     more than this fraction (either way)."""
 
-    trunk_joints: bool = False
+    trunk_joints: bool = True
     """Joints with a ``trunk_lateral_ratio`` rule (the shoulders) are placed from
     the trunk (``register._shoulder``: a drop below the trunk's top, averaged
     with the neck, and a half-width across it towards the arm's side) instead of
     an arm's length back from the wrist; off: the ``along`` / ``lateral_ratio``
-    rules alone. Off by default: on, the standard suite's shoulders go 75 -> 33
-    mm (median) and every class gains, held out too, but the truth-segmentation
-    oracle's label accuracy (``_refine``'s junction labels follow the shoulder)
-    drops to 0.968 on star and run at 130 deg (> 0.97 wanted; docs/register.md)."""
+    rules alone. Cached standard suite, off -> on: shoulders 75 -> 33 mm
+    (median), joints 32.7 -> 28.7 mm, label accuracy 82.17 -> 82.75 % (every
+    class up; held out too). The well-placed shoulder needs the arms'
+    ``PartSpec.junction_keep_behind_radii`` (their rounded cap behind the joint
+    stays the arm's in ``_refine``; docs/register.md)."""
 
     trunk_joint_stature: bool = True
     """... the trunk rule's ratios multiply the registration's stature (volume
@@ -260,7 +261,8 @@ class RegisterParams:
     junction_cut_ratio: float = 0.0
     """... and past the plane across the bone through the joint, moved along the
     bone into the part by this times the radius. The part's voxels behind that
-    plane go to the root."""
+    plane go to the root (a part with ``PartSpec.junction_keep_behind_radii``
+    keeps those up to that many radii behind the joint: the arms' caps)."""
 
     junction_max_radius_ratio: float = 3.0
     """... A part whose measured radius exceeds this times its prior thickness

@@ -10,7 +10,11 @@ estimates, each non-root part gets a *bone*: its proximal joint followed by its
 skeleton curve (proximal to distal). Near the proximal joint, a voxel is the
 part's when it lies inside the part's tube around the bone (radius measured
 from the part's own voxels) and past the plane through the joint across the
-bone; voxels of the part outside that plane go back to the root. Where tubes of
+bone; voxels of the part behind that plane go back to the root, except, for
+a part with ``PartSpec.junction_keep_behind_radii`` (the human arms), those
+within that many radii behind the joint: the upper arm's rounded cap reaches
+behind the shoulder joint, and a plane through a well-placed shoulder would
+otherwise hand it to the trunk. Where tubes of
 two parts overlap the one whose axis is nearer (relative to its radius) wins.
 A voxel lying deeper in the body (its distance to the nearest empty voxel)
 than the tube explains stays the root's: it is inside something larger (the
@@ -116,6 +120,7 @@ def refine_junction_labels(points_world: np.ndarray, labels: np.ndarray, model: 
     labels : (n,) uint8
         Part label ids (the model's ``label_id``), 0 = unassigned.
     model : BodyModel
+        Each part's ``junction_keep_behind_radii`` (None: none kept).
     skeleton_world : dict part name -> (s, 3) float64
         Skeleton curves, proximal -> distal (left/right names already decided).
     joints_world : dict joint name -> (3,) float64
@@ -199,6 +204,10 @@ def refine_junction_labels(points_world: np.ndarray, labels: np.ndarray, model: 
         axis /= max(np.linalg.norm(axis), 1e-12)
         t = (pts[cand] - joint) @ axis
         past = t >= params.junction_cut_ratio * radius
+        keep = model.part(part).junction_keep_behind_radii
+        # the part's own voxels behind the plane go to the root; with keep_behind, those
+        # within that many radii behind the joint stay the part's (an arm's rounded cap)
+        gone = ~past if keep is None else t < -keep * radius
         score = dist / (params.junction_radius_scale * radius)
         inside = past & (score <= 1.0)
         if depth_test and inside.any():
@@ -215,7 +224,7 @@ def refine_junction_labels(points_world: np.ndarray, labels: np.ndarray, model: 
         better = score[inside] < best_score[c_in]
         best_score[c_in[better]] = score[inside][better]
         best_id[c_in[better]] = pid
-        back = cand[~past & (out[cand] == pid)]
+        back = cand[gone & (out[cand] == pid)]
         to_root[back] = True
         moved_from[part] = pid
     claim = best_id > 0

@@ -192,7 +192,8 @@ def test_lateral_rule_puts_the_shoulder_of_a_level_arm_off_the_trunk_line():
     z = np.linspace(0.0, 1.0, 20)[:, None]
     # an arm held out level, its chain starting 25 cm from the trunk's line
     skel["left_arm"] = np.array([0.25, 0.0, 1.45]) + z * np.array([0.55, 0.0, 0.0])
-    got = estimate_joints(model, skel, stature, register.RegisterParams())
+    # the lateral rule is the shoulder's rule without the trunk rule (trunk_joints, on by default)
+    got = estimate_joints(model, skel, stature, register.RegisterParams(trunk_joints=False))
     assert np.allclose(got["left_shoulder"], [sh.lateral_ratio * stature, 0.0, 1.45], atol=1e-6)
 
 

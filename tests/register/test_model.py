@@ -46,6 +46,8 @@ def test_toml_and_json_give_the_same_model(tmp_path):
         for k in ("rise", "align"):
             if p.get(k):
                 lines.append(f"{k} = {{ mean = {p[k]['mean']}, sigma = {p[k]['sigma']} }}")
+        if p.get("junction_keep_behind_radii") is not None:
+            lines.append(f"junction_keep_behind_radii = {p['junction_keep_behind_radii']}")
     path = tmp_path / "h.toml"
     path.write_text("\n".join(lines) + "\n")
     m = register.load_body_model(path)

@@ -2,8 +2,10 @@
 
 An arm chain that segmentation stops at the elbow (the upper arm against the
 trunk) put the ``along`` shoulder an arm's length back from the wrist along
-the forearm's line, 0.1-0.5 m off; the trunk rule reads it off the trunk's top,
-the neck and the subject's left axis instead.
+the forearm's line, 0.1-0.5 m off; the trunk rule (``RegisterParams.trunk_joints``,
+on by default) reads it off the trunk's top, the neck and the subject's left
+axis instead. Each test also runs the former rule (``trunk_joints=False``) and
+checks that it is worse.
 """
 
 import dataclasses
@@ -41,7 +43,8 @@ def test_a_forearm_chain_does_not_move_the_shoulder():
     t = np.linspace(0.0, 1.0, 15)[:, None]
     skel["left_arm"] = elbow + t * np.array([0.05, 0.32, 0.05])
     left = np.array([-1.0, 0.0, 0.0])
-    params = register.RegisterParams(trunk_joints=True)
+    params = register.RegisterParams()
+    assert params.trunk_joints  # the default
     got = estimate_joints(model, skel, stature, params, left_axis=left, body_stature_m=stature)
     neck = got["neck"]
     anchor = 0.5 * (skel["trunk"][-1] + neck)
@@ -67,7 +70,7 @@ def test_without_a_left_axis_the_side_comes_from_the_arm():
     skel = _standing_trunk()
     t = np.linspace(0.0, 1.0, 15)[:, None]
     skel["right_arm"] = np.array([0.22, 0.0, 1.40]) + t * np.array([0.05, 0.0, -0.5])
-    params = register.RegisterParams(trunk_joints=True)
+    params = register.RegisterParams()
     got = estimate_joints(model, skel, stature, params, left_axis=None, body_stature_m=stature)
     sh = got["right_shoulder"]
     assert sh[0] > 0.15 and abs(sh[1]) < 1e-9 and 1.4 < sh[2] < 1.5
@@ -106,14 +109,15 @@ def test_shoulders_on_exact_voxels_of_poses_with_the_upper_arm_at_the_trunk(subj
     idx = np.argwhere(occ).astype(np.int64)
     seg = segment.segment_nodes(idx, origin + VOXEL_M * idx)
     errs = {}
-    for on in (True, False):
-        reg = register.register(seg, params=register.RegisterParams(trunk_joints=on))
+    for on, params in ((True, register.RegisterParams()),
+                       (False, register.RegisterParams(trunk_joints=False))):
+        reg = register.register(seg, params=params)
         assert reg.ok, reg.message
         missing = [s for s in ("left_shoulder", "right_shoulder") if s not in reg.joints_world]
         if missing:
             pytest.skip(f"segment/register found no arm for {missing} ({reg.message[:120]})")
         errs[on] = [float(np.linalg.norm(reg.joints_world[s] - body.joints_world[s]))
                     for s in ("left_shoulder", "right_shoulder")]
-    assert max(errs[True]) < 0.045, f"trunk rule: {errs[True]}, arm-length rule: {errs[False]}"
+    assert max(errs[True]) < 0.045, f"default (trunk rule): {errs[True]}, arm-length rule: {errs[False]}"
     # the case is one where the arm-length rule was far off (else this test shows nothing)
     assert min(errs[False]) > 0.06, errs
