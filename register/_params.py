@@ -191,9 +191,10 @@ class RegisterParams:
     the trunk (``register._shoulder``: a drop below the trunk's top, averaged
     with the neck, and a half-width across it towards the arm's side) instead of
     an arm's length back from the wrist; off: the ``along`` / ``lateral_ratio``
-    rules alone. Cached standard suite, off -> on: shoulders 75 -> 33 mm
-    (median), joints 32.7 -> 28.7 mm, label accuracy 82.17 -> 82.75 % (every
-    class up; held out too). The well-placed shoulder needs the arms'
+    rules alone. Standard suite (end to end at bb4c2c0), off -> on: shoulders
+    75 -> 32 mm (median), joints 32.0 -> 28.6 mm (p90 142 -> 125), label
+    accuracy 83.0 -> 83.6 % (every class up; held out too). The well-placed
+    shoulder needs the arms'
     ``PartSpec.junction_keep_behind_radii`` (their rounded cap behind the joint
     stays the arm's in ``_refine``; docs/register.md)."""
 
