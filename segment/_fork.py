@@ -17,6 +17,7 @@ import itertools
 import numpy as np
 import scipy.sparse as sp
 
+from ._chains import grown_type1_chains
 from ._params import SegmentParams
 
 
@@ -71,13 +72,7 @@ def find_forks(X, depth, segid, site, types, n_grown, p: SegmentParams) -> tuple
         (chain a, chain b, gap in radii, radius ratio, axis cosine).
     """
     tubes = {}
-    for c in range(n_grown):
-        if types[c] != 1:
-            continue
-        nodes = np.flatnonzero(segid == c)
-        if nodes.size < 20:
-            continue
-        order = nodes[np.argsort(site[nodes], kind="stable")]
+    for c, order in grown_type1_chains(segid, site, types, n_grown, 20):
         tubes[c] = _tube(X, depth, order, p.fork_axis_fraction, p.merge_end_fraction)
     pairs = []
     for i, j in itertools.combinations(sorted(tubes), 2):

@@ -10,6 +10,7 @@ import scipy.sparse as sp
 
 from capture import EigenbodyError
 
+from ._chains import grown_type1_chains
 from ._contact import split_clasped_chains
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
@@ -1063,13 +1064,7 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
     dmax = float(depth.max())
     thin_cache: dict = {}
     out = []
-    for c in range(n_grown):
-        if types[c] != 1:
-            continue
-        nodes = np.flatnonzero(segid == c)
-        if nodes.size < 20:
-            continue
-        order = nodes[np.argsort(site[nodes], kind="stable")]
+    for c, order in grown_type1_chains(segid, site, types, n_grown, 20):
         m = order.size
         end = order[int((1 - frac) * m):]
         back = order[int((1 - 2 * frac) * m): int((1 - frac) * m)]
@@ -1094,7 +1089,7 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
         if not slope > 0:
             slope = float(np.ptp(site[order]) / max(np.ptp((X[order] - o0) @ a0), 1e-9))
         inset = np.zeros(segid.size, bool)
-        inset[nodes] = True
+        inset[order] = True
         taken: list = []
         frontier = end
         recent = win
