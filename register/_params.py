@@ -108,8 +108,8 @@ class RegisterParams:
     uncut)."""
 
     free_end_cut_min_thickness_ratio: float = 0.6
-    """... only a segment at least this times as thick (mean thickness) as the
-    thickest segment: the trunk's loop-back, not a limb's."""
+    """... only a segment at least this times as thick (arc-weighted mean
+    thickness) as the thickest segment: the trunk's loop-back, not a limb's."""
 
     interior_attach_factor: float = 0.3
     """A part may also attach at a join inside the root's chain (a trunk merged

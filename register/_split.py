@@ -68,6 +68,24 @@ def _cut(seg: Segmentation, s: Segment, arc_m: float, new_id: int):
     return out
 
 
+def _arc_mean_thickness_m(s: Segment) -> float:
+    """Mean of the curve's thickness profile weighted by arc length (metres).
+
+    The curve's samples are unevenly spaced (a piece cut from a longer chain
+    keeps its samples' spacing, which moves with the chain's length), so the
+    plain mean of the samples (``mean_thickness_m``) weighs wherever samples
+    cluster; ``mean_thickness_m`` where there is no profile or no length.
+    """
+    c = np.asarray(s.curve_world, np.float64)
+    th = np.asarray(s.thickness_m, np.float64)
+    if len(th) != len(c) or len(c) < 2:
+        return float(s.mean_thickness_m)
+    step = np.linalg.norm(np.diff(c, axis=0), axis=1)
+    if step.sum() <= 0:
+        return float(s.mean_thickness_m)
+    return float(np.sum(step * 0.5 * (th[1:] + th[:-1])) / step.sum())
+
+
 def _extent_m(seg: Segmentation) -> float:
     """Diagonal of the nodes' bounding box (metres, world frame); 0 with no nodes."""
     pts = np.asarray(seg.points_world, np.float64)
@@ -187,7 +205,8 @@ def cut_free_ends(seg: Segmentation, params: RegisterParams):
     ``free_end_cut_ratio`` times the segmentation's extent from that end, when
     it is at least ``free_end_cut_min_length_ratio`` times that long and at least
     ``free_end_cut_min_thickness_ratio`` times as thick as the thickest
-    segment. A hand held on the head makes one Type 2
+    segment (thickness: the arc-weighted mean of the curve's profile,
+    :func:`_arc_mean_thickness_m`). A hand held on the head makes one Type 2
     segment of the upper trunk, the arm and the head; the cut offers a
     head-length piece at its top. The pieces are joined end to end by
     ``split_join_probability``, so the uncut chain stays a candidate. Segment
@@ -207,10 +226,10 @@ def cut_free_ends(seg: Segmentation, params: RegisterParams):
     conns = list(seg.end_graph.connections)
     breakable = list(seg.end_graph.breakable) + [False] * max(0, n - len(seg.end_graph.breakable))
     notes = []
-    min_thick = params.free_end_cut_min_thickness_ratio * max(float(s.mean_thickness_m) for s in segs)
+    min_thick = params.free_end_cut_min_thickness_ratio * max(_arc_mean_thickness_m(s) for s in segs)
     for sid in range(n):
         s = segs[sid]
-        if s.seg_type != 2 or cut_m <= 0 or s.length_m < params.free_end_cut_min_length_ratio * cut_m or s.mean_thickness_m < min_thick:
+        if s.seg_type != 2 or cut_m <= 0 or s.length_m < params.free_end_cut_min_length_ratio * cut_m or _arc_mean_thickness_m(s) < min_thick:
             continue
         free = [e for e in (0, 1) if best.get(ChainEnd(sid, e), 0.0) < params.merge_min_probability]
         if len(free) != 1:

@@ -64,3 +64,23 @@ def test_level_length_cuts_a_chain_past_the_level_and_prolongs_one_below_it():
     # a thigh held level does not rise to the trunk's end: no level length
     flat = np.stack([np.linspace(0.0, 0.9, 11), np.zeros(11), np.full(11, 0.5)], axis=1)
     assert level_length(flat, np.array([0.0, 0.0, 0.8]), up, 0.3) is None
+
+
+def test_free_end_cut_gates_on_the_arc_weighted_thickness():
+    # kneel s3 (standard suite): with fork_chains the trunk's top piece (0.30 m, neck and head) kept
+    # samples bunched at the thin neck, its plain sample mean 0.029 m fell under the gate (0.6 x the trunk's
+    # 0.050 m) and the free-end cut that offers the head was not made (label accuracy 0.913 -> 0.794); the
+    # arc-weighted mean (0.041 m) passes, as it does without fork_chains (0.038 m)
+    from register._split import _arc_mean_thickness_m
+    from segment import Segment
+
+    z = np.concatenate([np.linspace(0.0, 0.05, 11), [0.2, 0.3]])  # 11 samples in 5 cm, 2 in the next 25 cm
+    th = np.where(z <= 0.05, 0.01, 0.05)
+    curve = np.stack([np.zeros_like(z), np.zeros_like(z), z], axis=1)
+    s = Segment(segment_id=0, seg_type=2, nodes=np.arange(3), site_t=np.zeros(3), curve_world=curve,
+                curve_t=z / 0.3, length_m=0.3, thickness_m=th, mean_thickness_m=float(th.mean()),
+                ends_world=curve[[0, -1]], ends_eig=np.zeros((2, 2)))
+    # trapezoids: 0.05 m at 0.01, 0.15 m rising 0.01 -> 0.05, 0.1 m at 0.05
+    want = (0.05 * 0.01 + 0.15 * 0.03 + 0.1 * 0.05) / 0.3
+    assert _arc_mean_thickness_m(s) == pytest.approx(want, rel=1e-9)
+    assert s.mean_thickness_m < 0.6 * 0.05 < _arc_mean_thickness_m(s)
