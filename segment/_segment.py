@@ -10,6 +10,7 @@ import scipy.sparse as sp
 
 from capture import EigenbodyError
 
+from ._bend import continue_bent_chains, start_cluster_size
 from ._chains import grown_type1_chains
 from ._contact import split_clasped_chains
 from ._eigen import blas_threads, laplacian_eigenmap
@@ -192,6 +193,10 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     for rnd in range(p.max_rounds):
         chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n)
         info.setdefault("attempts", []).append(attempts)
+        if p.bend_chains:
+            # a chain stopped at a bend is grown on from its end (departure R)
+            bent = continue_bent_chains(Z, Wr, chains, p, start_cluster_size(p, n), n, _node_depth(idx)[sub])
+            info.setdefault("bend_chains", []).append(bent)
         reasons.append(f"round {rnd + 1}: {len(chains)} chain(s), {reason}")
         for c in chains:
             segid[sub[c.nodes]] = len(types)

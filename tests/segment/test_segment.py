@@ -91,8 +91,10 @@ _OPEN_FAILS = {
     ("walk", 3): "a hand + hip chain 1:0.57(143): the contact is wider than the edges departure G cuts; "
                  "trunk 0.842 (six pure chains, trunk 0.875, with contact_grow_ratio=1.5, off by default: "
                  "test_wide_contact_is_cut_with_its_neighbourhood)",
-    ("run", 3): "trunk 0.769: a leg chain stops at the knee (320 of 803 voxels; the thigh is thicker than the "
-                "calf's tube, so M does not continue it: 483 leg voxels stay in the trunk)",
+    ("run", 3): "trunk 0.841 (0.769 without departure R: the leg chain stopped at the knee, 320 of 803 voxels, "
+                "is grown up the thigh to 641, bend_chains); still under 0.87: the Type 2 arm chain 4:1.00(195) "
+                "leaves 150 arm voxels in the trunk, and each leg's top (157-162 voxels) stays there "
+                "(0.878 with fork_chains, off by default)",
 }
 OPEN_CASES = [
     pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OPEN_FAILS[(pose, sub)])]

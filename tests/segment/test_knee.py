@@ -1,0 +1,50 @@
+"""A chain stopped at a bend is grown on from its end (departure R, ``SegmentParams.bend_chains``)."""
+
+import numpy as np
+
+from segment import SegmentParams
+
+BEND = SegmentParams(bend_chains=True)
+NO_BEND = SegmentParams(bend_chains=False)
+
+
+def _chains(seg, lab):
+    """{majority truth label: (chain size, purity)} of the grown chains (one chain per label here)."""
+    out = {}
+    for s in seg.segments:
+        c = np.bincount(lab[s.nodes], minlength=7)
+        out[int(np.argmax(c))] = (s.nodes.size, c.max() / c.sum())
+    return out
+
+
+def test_leg_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
+    # run, random_subject(3): the leg chain grown from the foot stops at the bent knee (end error 0.0201 >
+    # 0.02 as the eigen-curve turns) and the thigh's eigenspace norm (0.12-0.27 of the largest) is below
+    # start_norm_fraction, so no chain starts there; a fresh start at the chain's end grows the thigh
+    idx, pts, lab = shapes.synth_body("run", 0.02, 3)
+    leg = int(np.sum(lab == 6))
+    off = _chains(shapes.segment_body("run", 0.02, 3, NO_BEND), lab)
+    seg = shapes.segment_body("run", 0.02, 3, BEND)
+    on = _chains(seg, lab)
+    assert off[6][0] < 0.5 * leg, off
+    assert on[6][0] >= 0.75 * leg and on[6][1] >= 0.99, on
+    assert on[1][1] >= off[1][1] + 0.05, (off[1], on[1])  # the trunk gives the thigh back
+    for part in (2, 3, 4, 5):
+        assert on[part] == off[part], (part, off, on)  # nothing else changes
+    (bent,) = [b for rnd in seg.info["bend_chains"] for b in rnd]
+    assert bent[1] >= 0.3 * off[6][0]
+    # both legs now have a thigh, so their tubes match and O pairs them as a fork
+    fork = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, fork_chains=True))
+    assert len(fork.info["fork_chains"]) == 2
+    assert shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=False, fork_chains=True)
+                               ).info["fork_chains"] == []
+
+
+def test_straight_limbs_are_not_continued(shapes):
+    # T pose: every chain stops at a junction with the trunk, whose start clusters are not 1-D enough or
+    # whose pieces are small: the segmentation is unchanged
+    idx, pts, lab = shapes.synth_body("t_pose", 0.02, None)
+    a = shapes.segment_body("t_pose", 0.02, None, NO_BEND)
+    b = shapes.segment_body("t_pose", 0.02, None, BEND)
+    assert np.array_equal(a.segment_id, b.segment_id)
+    assert b.info["bend_chains"] == [[]]
