@@ -33,6 +33,10 @@ def test_leg_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
         assert on[part] == off[part], (part, off, on)  # nothing else changes
     (bent,) = [b for rnd in seg.info["bend_chains"] for b in rnd]
     assert bent[1] >= 0.3 * off[6][0]
+    assert bent[4] <= BEND.bend_max_depth_ratio  # the thigh is no deeper than the shank's attached half
+    # the depth gate (a continuation deeper than the chain: the trunk past a junction, on carves) is applied
+    shallow = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, bend_max_depth_ratio=0.9))
+    assert _chains(shallow, lab)[6] == off[6] and shallow.info["bend_chains"] == [[]]
     # both legs now have a thigh, so their tubes match and O pairs them as a fork
     fork = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, fork_chains=True))
     assert len(fork.info["fork_chains"]) == 2
