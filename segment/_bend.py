@@ -19,7 +19,15 @@ from __future__ import annotations
 import numpy as np
 
 from ._params import SegmentParams
-from ._spline import GrownChain, _chain_spread, _grow_one, _neighbours, _start_directions, fit_curve
+from ._spline import (
+    GrownChain,
+    _chain_spread,
+    _grow_one,
+    _neighbours,
+    _start_directions,
+    fit_curve,
+    start_cluster,
+)
 
 __all__ = ["continue_bent_chains", "start_cluster_size"]
 
@@ -72,10 +80,7 @@ def continue_bent_chains(Z: np.ndarray, W, chains: list, p: SegmentParams, n0: i
         if nb.size == 0:
             continue
         x0 = int(nb[np.argmin(np.linalg.norm(Z[nb] - end, axis=1))])
-        pool = np.flatnonzero(free)
-        dist = np.linalg.norm(Z[pool] - Z[x0], axis=1)
-        cluster = pool[np.argsort(dist, kind="stable")[: n0 + 1]]
-        cluster = cluster[cluster != x0][:n0]
+        cluster = start_cluster(Z, free, x0, n0)
         lin, dirs = _start_directions(Z, x0, cluster, p)
         if lin < p.linearity_min or not dirs:
             continue

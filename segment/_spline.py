@@ -245,6 +245,18 @@ def _line_error(P, u):
     return float(np.sqrt(np.mean(np.sum(R * R, axis=1))))
 
 
+def start_cluster(Z: np.ndarray, free: np.ndarray, x0: int, n0: int) -> np.ndarray:
+    """The N0 free nodes nearest node ``x0`` in eigenspace (``x0`` itself left out).
+
+    ``Z`` (n, d) scaled eigenspace coordinates; ``free`` (n,) bool. Returns
+    up to ``n0`` node indices (int64), nearest first (ties in index order).
+    """
+    pool = np.flatnonzero(free)
+    dist = np.linalg.norm(Z[pool] - Z[x0], axis=1)
+    cluster = pool[np.argsort(dist, kind="stable")[: n0 + 1]]
+    return cluster[cluster != x0][:n0]
+
+
 def _start_directions(Z, x0_node, cluster, p: SegmentParams):
     """PCA of the start cluster about x0: Type 1 (one direction) or Type 2 (two).
 
@@ -475,10 +487,7 @@ def grow_chains(
         if len(attempts) >= p.max_attempts:
             reason = f"no strong 1-D structure in {p.max_attempts} start attempts"
             break
-        pool = np.flatnonzero(free)
-        dist = np.linalg.norm(Z[pool] - Z[x0], axis=1)
-        cluster = pool[np.argsort(dist, kind="stable")[: n0 + 1]]
-        cluster = cluster[cluster != x0][:n0]
+        cluster = start_cluster(Z, free, x0, n0)
         lin, dirs = _start_directions(Z, x0, cluster, p)
         if lin < p.linearity_min or not dirs:
             attempts.append((x0, lin, 0, np.nan, []))
