@@ -80,11 +80,22 @@ def purity_table(seg, labels):
     return out
 
 
+def chains_by_label(seg, labels):
+    """{majority truth label: (chain size, purity)} for every segment (where one chain per label is expected;
+    a later segment with the same majority label replaces an earlier one)."""
+    out = {}
+    for s in seg.segments:
+        c = np.bincount(labels[s.nodes], minlength=int(labels.max()) + 1)
+        out[int(np.argmax(c))] = (s.nodes.size, c.max() / c.sum())
+    return out
+
+
 class _Shapes:
     synth_body = staticmethod(synth_body)
     segment_body = staticmethod(segment_body)
     paper_2d_example = staticmethod(paper_2d_example)
     purity_table = staticmethod(purity_table)
+    chains_by_label = staticmethod(chains_by_label)
 
 
 @pytest.fixture(scope="session")

@@ -11,22 +11,13 @@ FORK = SegmentParams(fork_chains=True)
 NO_FORK = None  # the default: off (docs/segment.md, O: joint errors on carves)
 
 
-def _sizes(seg, lab):
-    """{majority truth label: (chain size, purity)} (one chain per label in these poses)."""
-    out = {}
-    for s in seg.segments:
-        c = np.bincount(lab[s.nodes], minlength=7)
-        out[int(np.argmax(c))] = (s.nodes.size, c.max() / c.sum())
-    return out
-
-
 def test_leg_chains_take_the_thigh_tops_beside_the_pelvis(shapes):
     # T pose, default subject: the leg chains stop at the crotch and the trunk keeps 155 voxels of each thigh
     # (trunk 0.910); continued through their own tube they take 80 voxels each, all but a few of them leg
     idx, pts, lab = shapes.synth_body("t_pose")
     on = shapes.segment_body("t_pose", params=FORK)
     off = shapes.segment_body("t_pose", params=NO_FORK)
-    a, b = _sizes(on, lab), _sizes(off, lab)
+    a, b = shapes.chains_by_label(on, lab), shapes.chains_by_label(off, lab)
     assert sorted(a) == sorted(b) == [1, 2, 3, 4, 5, 6], (a, b)
     assert b[1][1] < 0.92, b
     assert a[1][1] >= 0.94, a
@@ -70,7 +61,7 @@ def test_a_leg_chain_already_in_the_pelvis_is_not_continued(shapes):
     assert on.info["fork_chains"] == []
     assert np.array_equal(on.segment_id, off.segment_id)
     loose = SegmentParams(fork_chains=True, fork_max_end_excess=2.0)
-    loose = _sizes(shapes.segment_body("t_pose", 0.02, 2, params=loose), lab)
+    loose = shapes.chains_by_label(shapes.segment_body("t_pose", 0.02, 2, params=loose), lab)
     assert min(loose[5][1], loose[6][1]) < 0.95, loose
 
 
@@ -79,7 +70,8 @@ def test_open_pose_trunk_is_purer_with_forks(shapes, pose):
     # default subject, exact voxels at 2 cm: trunk 0.910 / 0.906 / 0.924 / 0.894 without, 0.949 / 0.945 / 0.970 /
     # 0.932 with; six chains, one per part, the limbs still >= 0.95 (legs 0.99-1.00)
     idx, pts, lab = shapes.synth_body(pose)
-    on, off = _sizes(shapes.segment_body(pose, params=FORK), lab), _sizes(shapes.segment_body(pose), lab)
+    on = shapes.chains_by_label(shapes.segment_body(pose, params=FORK), lab)
+    off = shapes.chains_by_label(shapes.segment_body(pose), lab)
     assert sorted(on) == [1, 2, 3, 4, 5, 6], on
     assert all(on[part][1] >= 0.95 for part in (2, 3, 4, 5, 6)), on
     assert on[1][1] >= 0.93 > off[1][1], (on, off)

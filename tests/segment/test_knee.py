@@ -8,24 +8,15 @@ BEND = SegmentParams(bend_chains=True)
 NO_BEND = SegmentParams(bend_chains=False)
 
 
-def _chains(seg, lab):
-    """{majority truth label: (chain size, purity)} of the grown chains (one chain per label here)."""
-    out = {}
-    for s in seg.segments:
-        c = np.bincount(lab[s.nodes], minlength=7)
-        out[int(np.argmax(c))] = (s.nodes.size, c.max() / c.sum())
-    return out
-
-
 def test_leg_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
     # run, random_subject(3): the leg chain grown from the foot stops at the bent knee (end error 0.0201 >
     # 0.02 as the eigen-curve turns) and the thigh's eigenspace norm (0.12-0.27 of the largest) is below
     # start_norm_fraction, so no chain starts there; a fresh start at the chain's end grows the thigh
     idx, pts, lab = shapes.synth_body("run", 0.02, 3)
     leg = int(np.sum(lab == 6))
-    off = _chains(shapes.segment_body("run", 0.02, 3, NO_BEND), lab)
+    off = shapes.chains_by_label(shapes.segment_body("run", 0.02, 3, NO_BEND), lab)
     seg = shapes.segment_body("run", 0.02, 3, BEND)
-    on = _chains(seg, lab)
+    on = shapes.chains_by_label(seg, lab)
     assert off[6][0] < 0.5 * leg, off
     assert on[6][0] >= 0.75 * leg and on[6][1] >= 0.99, on
     assert on[1][1] >= off[1][1] + 0.05, (off[1], on[1])  # the trunk gives the thigh back
@@ -36,7 +27,7 @@ def test_leg_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
     assert bent[4] <= BEND.bend_max_depth_ratio  # the thigh is no deeper than the shank's attached half
     # the depth gate (a continuation deeper than the chain: the trunk past a junction, on carves) is applied
     shallow = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, bend_max_depth_ratio=0.9))
-    assert _chains(shallow, lab)[6] == off[6] and shallow.info["bend_chains"] == [[]]
+    assert shapes.chains_by_label(shallow, lab)[6] == off[6] and shallow.info["bend_chains"] == [[]]
     # both legs now have a thigh, so their tubes match and O pairs them as a fork
     fork = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, fork_chains=True))
     assert len(fork.info["fork_chains"]) == 2
