@@ -26,6 +26,7 @@ from ._spline import (
     _neighbours,
     _start_directions,
     fit_curve,
+    fit_window,
     start_cluster,
 )
 
@@ -62,7 +63,7 @@ def continue_bent_chains(Z: np.ndarray, W, chains: list, p: SegmentParams, n0: i
     free = np.ones(n, bool)
     for c in chains:
         free[c.nodes] = False
-    window = max(5, int(round(p.window_factor * n0)))
+    window = fit_window(p, n0)
     out = []
     for ci, c in enumerate(chains):
         if c.seg_type != 1 or not c.stop_reasons or not c.stop_reasons[0].startswith("end error"):

@@ -245,6 +245,11 @@ def _line_error(P, u):
     return float(np.sqrt(np.mean(np.sum(R * R, axis=1))))
 
 
+def fit_window(p: SegmentParams, n0: int) -> int:
+    """Size of the growing end's local cluster (principal direction, end error): ``window_factor`` x N0, at least 5."""
+    return max(5, int(round(p.window_factor * n0)))
+
+
 def start_cluster(Z: np.ndarray, free: np.ndarray, x0: int, n0: int) -> np.ndarray:
     """The N0 free nodes nearest node ``x0`` in eigenspace (``x0`` itself left out).
 
@@ -335,7 +340,7 @@ def _grow_one(Z, W, x0_node, u0, seed_nodes, free, p: SegmentParams, n0, rec: Gr
     anchor = x0
     tau = 0.0
     step = max(3, int(round(p.step_fraction * n0)))
-    window = max(5, int(round(p.window_factor * n0)))
+    window = fit_window(p, n0)
     step_err = []  # end error of each accepted step, to trim the junction's onset at the end
     spl_next = None
     while True:
