@@ -273,6 +273,17 @@ class SegmentParams:
     extend_max_thin_fraction: float = 0.7
     """... that ball's radius is at most this fraction of the body's largest inscribed radius (a leg is nearly
     as thick as the trunk: a larger ball fits nowhere, and everything would be thin)."""
+    extend_thin_from_body: bool = True
+    """... where a chain's continuation with that ball is shorter than ``extend_min_length``, it is retried
+    with a ball of ``extend_max_thin_fraction`` x the body's largest inscribed radius (the trunk's size): an
+    upper arm pressed into the trunk (walk, random_subject(1)) is covered by balls of 2 end radii that straddle
+    arm and trunk (6-10 of its 22 tube nodes a layer are thin, so its continuation ends after 2.1 r and is
+    given back: arm 1.00(233) of 518 voxels), not by the trunk's (arm 0.99(399), trunk 0.831 -> 0.856).
+    Exact voxels, 80 synth cases: 5 change (walk s1, hand_on_knee s1, leg_raised s1, kneel s3, lean s3; arms
+    0.97-0.99, more of each arm). Standard suite: label accuracy 83.69 -> 83.70 %, correct 63 % -> 63 %, joint
+    median 28.1 -> 27.8 mm (walk s1 24.7 -> 15.4, stand s1 19.0 -> 13.2, stand s4 25.0 -> 29.5). With the
+    trunk's ball for every chain (not only as a retry): 83.5 %, 60 % (hands_clasped s1, kneel s4 lost).
+    Departure M; docs/segment.md, "M: the pressed arm"."""
     extend_tube_factor: float = 1.2
     """... a candidate's largest distance from the axis, as a multiple of the end radius."""
     extend_min_layer_fraction: float = 0.35

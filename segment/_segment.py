@@ -1076,61 +1076,81 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
         r = float(np.percentile(depth[end], p.extend_radius_percentile))
         if r > p.extend_max_radius_fraction * dmax:
             continue
-        R = min(p.extend_thin_factor * r, p.extend_max_thin_fraction * dmax)
-        key = round(R, 2)
-        if key not in thin_cache:
-            thin_cache[key] = local_thin_mask(idx, R, depth)
-        thin = thin_cache[key]
         win = order[int((1 - 2 * frac) * m):]
         a = np.linalg.svd(X[win] - X[win].mean(axis=0), full_matrices=False)[2][0]
         if (X[end].mean(axis=0) - X[back].mean(axis=0)) @ a < 0:
             a = -a
-        o0, a0 = X[end].mean(axis=0), a.copy()
-        s0 = float(((X[end] - o0) @ a0).max())
-        o = o0
+        o0 = X[end].mean(axis=0)
+        s0 = float(((X[end] - o0) @ a).max())
         # site value per grid unit along the axis near the end (the chain's own t scale)
-        sw = (X[win] - o0) @ a0
+        sw = (X[win] - o0) @ a
         slope = float(np.polyfit(sw, site[win], 1)[0]) if np.ptp(sw) > 0 else 0.0
         if not slope > 0:
-            slope = float(np.ptp(site[order]) / max(np.ptp((X[order] - o0) @ a0), 1e-9))
-        inset = np.zeros(segid.size, bool)
-        inset[order] = True
-        taken: list = []
-        frontier = end
-        recent = win
-        length = 0.0
-        while frontier.size and length <= p.extend_max_length * r:
-            nb = np.unique(W[frontier].indices)
-            nb = nb[(segid[nb] < 0) & ~inset[nb]]
-            if nb.size == 0:
+            slope = float(np.ptp(site[order]) / max(np.ptp((X[order] - o0) @ a), 1e-9))
+        # the thin test's ball: the chain's own (a multiple of its end radius), then, where that continuation
+        # is too short to keep, the trunk's (a fraction of the body's largest inscribed radius)
+        balls = [min(p.extend_thin_factor * r, p.extend_max_thin_fraction * dmax)]
+        if p.extend_thin_from_body and p.extend_max_thin_fraction * dmax > balls[0] + 1e-9:
+            balls.append(p.extend_max_thin_fraction * dmax)
+        for R in balls:
+            key = round(R, 2)
+            if key not in thin_cache:
+                thin_cache[key] = local_thin_mask(idx, R, depth)
+            taken, length = _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin_cache[key], p)
+            if taken and length >= p.extend_min_length * r:
                 break
-            d = X[nb] - o
-            ax = d @ a
-            perp = np.linalg.norm(d - ax[:, None] * a, axis=1)
-            nb = nb[(perp <= p.extend_tube_factor * r) & (ax >= -r)]
-            nb = nb[thin[nb]]
-            if nb.size == 0:
-                break
-            if len(taken) >= 3 and nb.size < p.extend_min_layer_fraction * np.median([x.size for x in taken[:3]]):
-                break
-            inset[nb] = True
-            taken.append(nb)
-            frontier = nb
-            length = max(length, float(((X[nb] - o0) @ a0).max()) - s0)
-            # the axis from the nodes nearest the front (the chain's end and what was taken)
-            recent = np.concatenate([recent, nb])
-            sr = (X[recent] - o) @ a
-            recent = recent[sr >= sr.max() - 4 * r]
-            if recent.size >= 10 and np.ptp((X[recent] - o) @ a) >= 3 * r:
-                an = np.linalg.svd(X[recent] - X[recent].mean(axis=0), full_matrices=False)[2][0]
-                a = an if an @ a >= 0 else -an
-                o = X[recent].mean(axis=0)
-                if a @ a0 < np.cos(np.radians(p.extend_max_turn_deg)):
-                    break
-        if not taken or length < p.extend_min_length * r:
+        else:
             continue
+        a0 = a
         add = np.concatenate(taken)
         segid[add] = c
         site[add] = site[order].max() + slope * np.maximum((X[add] - o0) @ a0 - s0, 0.0) + 1e-9
         out.append((c, int(add.size), round(length / max(r, 1e-9), 1)))
     return out
+
+
+def _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin, p: SegmentParams):
+    """(layers taken, length along the end axis in node spacings) of one continuation of a chain (departure M).
+
+    From the attached end zone ``end``, layer by layer (grid hops), the free
+    neighbours of the front that lie within ``extend_tube_factor * r`` of the
+    axis (``a`` through ``o0``; re-estimated from the nodes within ``4 r`` of
+    the front once they span ``3 r``) and are ``thin`` join; the stops are those
+    of :func:`_extend_chains`.
+    """
+    a0, o = a.copy(), o0
+    inset = np.zeros(segid.size, bool)
+    inset[order] = True
+    taken: list = []
+    frontier = end
+    recent = win
+    length = 0.0
+    while frontier.size and length <= p.extend_max_length * r:
+        nb = np.unique(W[frontier].indices)
+        nb = nb[(segid[nb] < 0) & ~inset[nb]]
+        if nb.size == 0:
+            break
+        d = X[nb] - o
+        ax = d @ a
+        perp = np.linalg.norm(d - ax[:, None] * a, axis=1)
+        nb = nb[(perp <= p.extend_tube_factor * r) & (ax >= -r)]
+        nb = nb[thin[nb]]
+        if nb.size == 0:
+            break
+        if len(taken) >= 3 and nb.size < p.extend_min_layer_fraction * np.median([x.size for x in taken[:3]]):
+            break
+        inset[nb] = True
+        taken.append(nb)
+        frontier = nb
+        length = max(length, float(((X[nb] - o0) @ a0).max()) - s0)
+        # the axis from the nodes nearest the front (the chain's end and what was taken)
+        recent = np.concatenate([recent, nb])
+        sr = (X[recent] - o) @ a
+        recent = recent[sr >= sr.max() - 4 * r]
+        if recent.size >= 10 and np.ptp((X[recent] - o) @ a) >= 3 * r:
+            an = np.linalg.svd(X[recent] - X[recent].mean(axis=0), full_matrices=False)[2][0]
+            a = an if an @ a >= 0 else -an
+            o = X[recent].mean(axis=0)
+            if a @ a0 < np.cos(np.radians(p.extend_max_turn_deg)):
+                break
+    return taken, length

@@ -82,8 +82,9 @@ _OPEN_FAILS = {
                    "layers, where the body's depth is what the arm's tube explains (docs/segment.md, H)",
     ("a_pose", 2): "arms 0.93 (shoulder overshoot, as t_pose)",
     ("reach_up", 2): "arms 0.946 (shoulder overshoot, as t_pose)",
-    ("walk", 1): "trunk 0.831: one upper arm is pressed into the trunk; the continuation (M) stops after 2.1 end "
-                 "radii (under extend_min_length) and the arm chain keeps 233 of 518 voxels",
+    ("walk", 1): "trunk 0.856 (0.831 before extend_thin_from_body: the pressed upper arm is now continued, "
+                 "3:0.99(399) of 518); the other arm is a thin piece 4:0.98(373) of 501 that leaves 135 arm "
+                 "voxels in the trunk, and the legs' tops (225 + 261 voxels) stay there",
     ("run", 1): "5 chains, trunk 0.726: one arm has no chain (hand on the hip, upper arm on the trunk: a loop; "
                 "its mode is not among the first six eigenvectors)",
     ("run", 2): "arm 4:0.899(328): its continuation (M) runs on past the shoulder joint into the trunk's "

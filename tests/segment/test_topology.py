@@ -1,0 +1,49 @@
+"""Chain topology on open poses with contact (issue 5): rules that give a limb the chain its contact took."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from segment import SegmentParams
+
+PRESSED = SegmentParams(extend_thin_from_body=True)
+NOT_PRESSED = SegmentParams(extend_thin_from_body=False)
+
+
+def _arm_chain(shapes, seg, lab, arm):
+    """(voxels of the chain whose majority is ``arm``, its purity, share of the arm's voxels it holds)."""
+    rows = [t for t in shapes.purity_table(seg, lab) if t[2] == arm]
+    assert len(rows) == 1, shapes.purity_table(seg, lab)
+    _, size, _, purity = rows[0]
+    return size, purity, size * purity / np.sum(lab == arm)
+
+
+def test_pressed_upper_arm_is_continued_with_the_trunks_ball(shapes):
+    # walk, random_subject(1): arm 3's chain, grown from the hand, stops at the elbow where the upper arm lies
+    # pressed into the trunk. Departure M's thin test with a ball of 2 end radii keeps 6-10 of the 22 tube
+    # nodes a layer (balls that large straddle arm and trunk), so the continuation ends after 2.1 radii and is
+    # given back: 3:1.00(233) of 518. Retried with the trunk's ball (0.7 of the body's largest inscribed
+    # radius) it follows the upper arm: 3:0.99(399)
+    idx, pts, lab = shapes.synth_body("walk", 0.02, 1)
+    off = shapes.segment_body("walk", 0.02, 1, NOT_PRESSED)
+    on = shapes.segment_body("walk", 0.02, 1, PRESSED)
+    _, purity_off, share_off = _arm_chain(shapes, off, lab, 3)
+    _, purity_on, share_on = _arm_chain(shapes, on, lab, 3)
+    assert share_off < 0.5 and purity_off >= 0.95
+    assert share_on >= 0.7 and purity_on >= 0.95
+    assert len(on.info["extended_chains"]) == 1
+    assert not off.info["extended_chains"]
+    # the trunk gives those voxels up (0.831 -> 0.856)
+    trunk_off = [t[3] for t in shapes.purity_table(off, lab) if t[2] == 1]
+    trunk_on = [t[3] for t in shapes.purity_table(on, lab) if t[2] == 1]
+    assert trunk_on[-1] > trunk_off[-1] + 0.01
+
+
+def test_retry_leaves_kept_continuations_alone(shapes):
+    # the trunk's ball is tried only where the chain's own ball gave no continuation long enough to keep:
+    # walk (default subject), whose two arm continuations are kept with 2 end radii, is unchanged
+    idx, pts, lab = shapes.synth_body("walk")
+    off = shapes.segment_body("walk", 0.02, None, NOT_PRESSED)
+    on = shapes.segment_body("walk", 0.02, None, PRESSED)
+    assert len(off.info["extended_chains"]) == 2
+    assert np.array_equal(off.segment_id, on.segment_id)
