@@ -589,43 +589,92 @@ def changed_cases(rows: dict[str, list[dict]], min_change: float = 0.01) -> list
     return out
 
 
+def joint_table(rows: dict[str, list[dict]]) -> str:
+    """Per joint, each variant's median / p90 error (mm, mirror-invariant) over all cases."""
+    from capture import JOINTS
+
+    names = list(rows)
+    head = ["joint", *names]
+    cells = []
+    for j in JOINTS:
+        row = [j]
+        for v in names:
+            e = [r["joint_error_by_name"][j] for r in rows[v] if j in (r.get("joint_error_by_name") or {})]
+            row.append(f"{np.median(e):.1f} / {np.percentile(e, 90):.0f} ({len(e)})" if e else "-")
+        cells.append(row)
+    w = [max(len(r[i]) for r in [head, *cells]) for i in range(len(head))]
+    out = ["  ".join(h.ljust(w[i]) for i, h in enumerate(head)), "  ".join("-" * x for x in w)]
+    out += ["  ".join(r[i].ljust(w[i]) for i in range(len(r))) for r in cells]
+    out.append("(per joint: median / p90 mm, mirror-invariant, over every case that estimated it (count))")
+    return "\n".join(out)
+
+
 def run_variants(cache_dir, variants: list[str], cases: str | None = None, progress: bool = True,
-                 min_change: float = 0.01, out_dir=None, overwrite: bool = False) -> dict:
-    """Re-run register on a cache for ``base`` and each variant; print and return the tables."""
+                 min_change: float = 0.01, out_dir=None, overwrite: bool = False,
+                 also: list | None = None, joints: bool = False) -> dict:
+    """Re-run register on a cache for ``base`` and each variant; print and return the tables.
+
+    ``also``: further caches of the same cases (e.g. made with another segment
+    parameter); each runs ``base`` and every variant too, its columns named
+    ``<cache folder>:<variant>``, and the changed cases are listed against the
+    first cache's ``base``. ``joints``: also the per-joint table (:func:`joint_table`).
+    """
     from tqdm import tqdm
 
     from eigenbody import report
     from eigenbody.evaluation import METHOD, class_table
     from eigenbody.pipeline import load_model
 
-    base = base_register_params(read_manifest(cache_dir))
-    parsed = [("base", base, {})]
-    for text in variants:  # checked before the cases are read
-        name, params, changes = parse_variant(text, base)
-        if name in {p[0] for p in parsed}:
-            raise EigenbodyError(f"variant {name!r} given twice")
-        parsed.append((name, params, changes))
-    manifest, cached = load_cache(cache_dir, cases)
-    model = load_model(manifest["config"]["pipeline"]["model"])
+    dirs = [cache_dir, *(also or [])]
+    tags = [Path(d).resolve().name for d in dirs]
+    if len(set(tags)) != len(tags):
+        tags = [f"c{k}" for k in range(len(dirs))]
+    runs = []  # (column name, params, changes, cache index)
+    heads, checks = [], []
+    loaded = []
+    for k, d in enumerate(dirs):
+        base = base_register_params(read_manifest(d))
+        parsed = [("base", base, {})]
+        for text in variants:  # checked before the cases are read
+            name, params, changes = parse_variant(text, base)
+            if name in {p[0] for p in parsed}:
+                raise EigenbodyError(f"variant {name!r} given twice")
+            parsed.append((name, params, changes))
+        runs += [((f"{tags[k]}:{n}" if len(dirs) > 1 else n), prm, ch, k, n == "base") for n, prm, ch in parsed]
+    for k, d in enumerate(dirs):
+        manifest, cached = load_cache(d, cases)
+        if k and [c.case.case_id for c in cached] != [c.case.case_id for c in loaded[0][1]]:
+            raise EigenbodyError(f"--also {d}: its cases differ from those of {dirs[0]}")
+        loaded.append((manifest, cached))
+        heads.append(f"cache {d}{f' ({tags[k]})' if len(dirs) > 1 else ''}: suite {manifest['suite']['name']}, "
+                     f"{len(cached)} cases, made at {manifest['commit'][:10]}"
+                     + (f" (+ changes in {', '.join(manifest['changed_files'])})"
+                        if manifest.get("changed_files") else "")
+                     + (f"; given at cache time: {json.dumps(manifest['given'])}" if manifest.get("given") else ""))
+    models = {}
     rows: dict[str, list[dict]] = {}
     tables: dict[str, list[dict]] = {}
-    for name, params, _ in parsed:
+    for name, params, _, k, is_base in runs:
+        manifest, cached = loaded[k]
+        mname = manifest["config"]["pipeline"]["model"]
+        model = models.setdefault(mname, load_model(mname))
         t0 = time.perf_counter()
         rows[name] = [rerun_case(cc, params, model)
                       for cc in tqdm(cached, desc=name, unit="case", disable=not progress, leave=False)]
         tables[name] = class_table(rows[name], [METHOD])
         if progress:
             print(f"{name}: {len(cached)} cases in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    check = check_base(manifest, cached, rows["base"], base)
-    lines = [f"cache {cache_dir}: suite {manifest['suite']['name']}, {len(cached)} cases, made at "
-             f"{manifest['commit'][:10]}" + (f" (+ changes in {', '.join(manifest['changed_files'])})"
-                                              if manifest.get("changed_files") else "")
-             + (f"; given at cache time: {json.dumps(manifest['given'])}" if manifest.get("given") else ""),
-             *[f"  {n}: {', '.join(f'{k}={v}' for k, v in ch.items())}" for n, _, ch in parsed[1:]],
-             "", format_variants_table(tables), "", check]
+        if is_base:
+            checks.append((f"{tags[k]}: " if len(dirs) > 1 else "")
+                          + check_base(manifest, cached, rows[name], params))
+    lines = [*heads, *[f"  {n}: {', '.join(f'{a}={b}' for a, b in ch.items())}"
+                       for n, _, ch, k, _b in runs if ch and k == 0],
+             "", format_variants_table(tables), "", *checks]
+    if joints:
+        lines += ["", joint_table(rows)]
     moved = changed_cases(rows, min_change)
-    lines += ["", f"cases that change (strict label accuracy by > {100 * min_change:g} points, or "
-              "correctness; acc, * = correct, case joint median mm):" if moved
+    lines += ["", f"cases that change against {runs[0][0]} (strict label accuracy by > {100 * min_change:g} "
+              "points, or correctness; acc, * = correct, case joint median mm):" if moved
               else f"no case changes by more than {100 * min_change:g} points or in correctness", *moved]
     text = "\n".join(lines)
     print(text)
@@ -637,8 +686,8 @@ def run_variants(cache_dir, variants: list[str], cases: str | None = None, progr
             report.write_csv(tmp / "by_class.csv", [{"variant": n, **t} for n, tab in tables.items() for t in tab])
             (tmp / "report.txt").write_text(text + "\n")
             (tmp / "variants.json").write_text(json.dumps(
-                {n: ch for n, _, ch in parsed}, indent=1) + "\n")
-    return {"rows": rows, "tables": tables, "check": check, "text": text}
+                {n: {"cache": str(dirs[k]), "changes": ch} for n, _, ch, k, _b in runs}, indent=1) + "\n")
+    return {"rows": rows, "tables": tables, "check": "\n".join(checks), "text": text}
 
 
 # ------------------------------------------------------------------ command line
@@ -663,6 +712,10 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--cases", default=None, help="only the cases whose id matches this pattern (fnmatch)")
     r.add_argument("--min-change", type=float, default=0.01,
                    help="list cases whose strict label accuracy moves by more than this (default 0.01)")
+    r.add_argument("--also", action="append", default=[], metavar="CACHE",
+                   help="another cache of the same cases (e.g. made with --segment.fork-chains): base and "
+                        "every variant run on it too, in columns CACHE:variant (repeatable)")
+    r.add_argument("--joints", action="store_true", help="also print the per-joint table")
     r.add_argument("--out", default=None, help="also write cases.csv, by_class.csv, report.txt here")
     r.add_argument("--overwrite", action="store_true")
     r.add_argument("--no-progress", action="store_true")
@@ -670,7 +723,14 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args, extra = parser.parse_known_args(argv)
+    # variants may come after options (run DIR --also D2 v1 v2): argparse leaves those over
+    bad = [a for a in extra if a.startswith("-") or args.command != "run"]
+    if bad:
+        parser.error(f"unrecognized arguments: {' '.join(bad)}")
+    if extra:
+        args.variants = [*args.variants, *extra]
     try:
         if args.command == "cache":
             from eigenbody.config import config_from_args, dump_config
@@ -690,7 +750,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.min_change < 0:
             raise EigenbodyError(f"--min-change: expected a number >= 0, got {args.min_change}")
         run_variants(args.cache, args.variants, cases=args.cases, progress=not args.no_progress,
-                     min_change=args.min_change, out_dir=args.out, overwrite=args.overwrite)
+                     min_change=args.min_change, out_dir=args.out, overwrite=args.overwrite,
+                     also=args.also, joints=args.joints)
         return 0
     except EigenbodyError as exc:
         print(f"rerun_register.py: error: {exc}", file=sys.stderr)

@@ -111,6 +111,20 @@ class RegisterParams:
     """... only a segment at least this times as thick (arc-weighted mean
     thickness) as the thickest segment: the trunk's loop-back, not a limb's."""
 
+    free_end_cut_min_rest_ratio: float = 0.08
+    """... and only where the cut leaves at least this times the segmentation's
+    extent on the other side (the margin the T-junction cut keeps from a
+    chain's ends, ``split_min_end_ratio``; 0 turns the gate off): a cut near
+    both ends leaves a stub that can play no part but lets the trunk swallow
+    it and leave the rest out cheaply. With segment's ``fork_chains``, noisy
+    hands_on_hips s3's arm piece (a T-junction piece, 0.24 m; 0.215 m with
+    fork off) passed ``free_end_cut_min_length_ratio`` and was cut 0.15 m from
+    its free end, leaving a 0.087 m stub (gate 0.093 m) that the trunk took:
+    the left arm went missing (label accuracy 0.767 -> 0.737). On the
+    standard suite every other free-end cut (14 with fork off, 14 with fork
+    on) leaves at least 0.138 m against gates of 0.072-0.168 m and is made as
+    before (docs/register.md, "Leg chains that reach the hip, part 2")."""
+
     interior_attach_factor: float = 0.3
     """A part may also attach at a join inside the root's chain (a trunk merged
     from pieces): a join in the distal half of the root's chain (by arc

@@ -206,7 +206,8 @@ def cut_free_ends(seg: Segmentation, params: RegisterParams):
     it is at least ``free_end_cut_min_length_ratio`` times that long and at least
     ``free_end_cut_min_thickness_ratio`` times as thick as the thickest
     segment (thickness: the arc-weighted mean of the curve's profile,
-    :func:`_arc_mean_thickness_m`). A hand held on the head makes one Type 2
+    :func:`_arc_mean_thickness_m`), and when the other piece is at least
+    ``free_end_cut_min_rest_ratio`` times the extent long. A hand held on the head makes one Type 2
     segment of the upper trunk, the arm and the head; the cut offers a
     head-length piece at its top. The pieces are joined end to end by
     ``split_join_probability``, so the uncut chain stays a candidate. Segment
@@ -235,6 +236,8 @@ def cut_free_ends(seg: Segmentation, params: RegisterParams):
         if len(free) != 1:
             continue
         L = float(_cumlen(np.asarray(s.curve_world, np.float64))[-1])
+        if L - cut_m < params.free_end_cut_min_rest_ratio * extent:
+            continue  # the cut would leave a stub on the other side
         arc = cut_m if free[0] == 0 else L - cut_m
         new_id = len(segs)
         cut = _cut_and_rewire(seg, segs, conns, origin, breakable, sid, arc, params)

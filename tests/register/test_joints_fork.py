@@ -84,3 +84,28 @@ def test_free_end_cut_gates_on_the_arc_weighted_thickness():
     want = (0.05 * 0.01 + 0.15 * 0.03 + 0.1 * 0.05) / 0.3
     assert _arc_mean_thickness_m(s) == pytest.approx(want, rel=1e-9)
     assert s.mean_thickness_m < 0.6 * 0.05 < _arc_mean_thickness_m(s)
+
+
+@pytest.mark.parametrize("length_m, cut_expected", [(0.27, False), (0.40, True)])
+def test_free_end_cut_leaves_no_stub(make_seg, length_m, cut_expected):
+    # noisy hands_on_hips s3 (standard suite) with fork_chains: a thick Type 2 arm piece of 0.24 m passed
+    # the length gate (1.5 x the 0.15 m cut) and the cut left a 0.087 m stub (gate 0.08 x extent = 0.093 m)
+    # that the trunk swallowed, so the rest was left out and the arm went missing. Here a thick Type 2 rod
+    # with one free end beside a long thin one: at 0.27 m the cut would leave less than 0.08 x the extent
+    # and is not made (it is without the gate); at 0.40 m it is made either way
+    from register._split import _extent_m, cut_free_ends
+
+    rod = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, length_m]])
+    side = np.array([[0.06, 0.0, -0.04], [1.26, 0.0, -0.04]])
+    seg, _, _ = make_seg([(rod, 0.05), (side, 0.02)], voxel_m=0.02, seg_types={0: 2})
+    s = seg.segments[0]
+    p = register.RegisterParams()
+    cut_m = p.free_end_cut_ratio * _extent_m(seg)
+    rest_gate = p.free_end_cut_min_rest_ratio * _extent_m(seg)
+    # preconditions: the length gate passes; the rest is under / over its gate
+    assert s.length_m >= p.free_end_cut_min_length_ratio * cut_m
+    assert (s.length_m - cut_m >= rest_gate) == cut_expected
+    _, _, notes = cut_free_ends(seg, p)
+    _, _, notes_off = cut_free_ends(seg, register.RegisterParams(free_end_cut_min_rest_ratio=0.0))
+    assert bool(notes) == cut_expected, notes
+    assert len(notes_off) == 1, notes_off
