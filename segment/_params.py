@@ -324,6 +324,51 @@ class SegmentParams:
     fork_max_end_excess: float = 0.85
     """... a chain whose own end zone is already deeper than its tube (90th percentile of the excess above
     this, node spacings: it has reached the pelvis) is not continued."""
+    junction_solids: bool = False
+    """Re-decide the voxels near each limb chain's attached end by solids: each goes to the limb's tube or to
+    the trunk, whichever it lies deeper in (synth's truth: the solid a point lies deepest in), so the legs
+    reach up beside the pelvis and the head down its neck (departure S, ``segment/_solids.py``). Off by
+    default: on exact voxels (the 24 open cases at 2 cm) the trunk's mean purity rises 0.890 -> 0.909 (with
+    ``fork_chains`` 0.917 -> 0.936) and the cases passing the six-chain test's purities with the trunk at 0.95
+    2 -> 6 (9 -> 12), no limb's minimum falls (the arms' mean 0.989 -> 0.983: the shoulder's top is as thin
+    as the arm); on the standard suite's carves label accuracy 83.7 -> 83.6 %, registrations correct 63 -> 62
+    %, joint median 27.9 -> 28.5 mm (sit s3 loses its registration, kneel s3's arms take shoulder voxels,
+    a_pose s4's purer chains are fitted worse)."""
+    junction_trunk_model: str = "depth"
+    """... the trunk's depth: ``"depth"``, the body's depth (distance transform) wherever the tube does not
+    explain it; ``"crease"``, the distance below the plane through the crease around the limb (the trunk's
+    surface extrapolated under the limb). The crease plane takes too much: trunk mean 0.956, but limbs down
+    to 0.83 and 2 of the 24 open cases pass (its plane is fitted on the sectors that widen, and an arm's
+    shoulder top and a leg's outer side never do)."""
+    junction_zone: float = 3.0
+    """... voxels of the chain past its end and of the trunk within this many limb radii of the chain's
+    attached end point are re-decided."""
+    junction_window: float = 1.0
+    """... the limb's local tube radius is the median of (distance from the axis + body depth) over its nodes
+    within this many radii (of its attached half) before its end: the neck, not the head (3.0 and 3.8 node
+    spacings on the default T pose at 2 cm)."""
+    junction_tol: float = 0.4
+    """... ``"depth"`` model: a voxel is the limb's when the body there is at most this many node spacings
+    deeper than the tube (averaged over the voxel and its grid neighbours). 24 open cases, 0.3 / 0.4 / 0.5 /
+    0.75: trunk mean 0.904 / 0.909 / 0.914 / 0.926, passing at trunk 0.95 5 / 6 / 6 / 8, limbs' minimum 0.899
+    / 0.899 / 0.893 / 0.886 (0.4: star s2's arms 0.991 -> 0.954; 0.5: -> 0.949; 0.75: the T pose's arms 0.993
+    -> 0.948, star s2's 0.925, the head takes the trunk's neck base, 0.964)."""
+    junction_min_widening: float = 0.0
+    """... only chains whose radius 2-3 local radii before the end is at least this multiple of the local
+    radius are re-decided (a neck: the head's 1.26-1.48 on 23 of the 24 open cases, 1.04 on one; arms
+    0.87-1.16, legs 0.80-0.96; 0 = every limb chain). At 1.2, the head alone: trunk mean 0.890 -> 0.892 on
+    the 24 open cases."""
+    junction_max_end_excess: float = 0.85
+    """... a chain whose own end zone already lies deeper than its tube (90th percentile of the excess above
+    this, node spacings; as ``fork_max_end_excess``) is left as it is."""
+    junction_sectors: int = 12
+    """... ``"crease"`` model: azimuth sectors around the limb's axis in which the crease is found."""
+    junction_widen: float = 1.5
+    """... ``"crease"`` model: a layer past the chain's end has widened (the trunk's surface) where the body
+    reaches farther than the tube's radius plus this many node spacings from the axis."""
+    junction_reach: float = 1.0
+    """... ``"crease"`` model: sectors that do not widen within this many radii past the end are left out of
+    the crease plane's fit."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3
@@ -379,6 +424,10 @@ class SegmentParams:
                 f"SegmentParams.thin_part_radius_m, thin_part_buffer_m, thin_part_radius_fraction, "
                 f"thin_part_buffer_fraction: expected >= 0, got {self.thin_part_radius_m}, "
                 f"{self.thin_part_buffer_m}, {self.thin_part_radius_fraction}, {self.thin_part_buffer_fraction}"
+            )
+        if self.junction_trunk_model not in ("depth", "crease"):
+            raise EigenbodyError(
+                f"SegmentParams.junction_trunk_model: expected 'depth' or 'crease', got {self.junction_trunk_model!r}"
             )
         if self.strand_max_degree < 0:
             raise EigenbodyError(f"SegmentParams.strand_max_degree: expected >= 0, got {self.strand_max_degree}")

@@ -18,6 +18,7 @@ from ._fork import continue_forks
 from ._graph import build_graph, connected_components, contact_edges, drop_edges
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
+from ._solids import redecide_junctions
 from ._spline import fit_curve, grow_chains
 
 __all__ = ["segment_grid", "segment_nodes", "build_end_graph", "local_thin_mask"]
@@ -299,6 +300,10 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         merged = _merge_broken_chains(W, segid, site, types, n_grown, p.merge_end_fraction, clasp_pairs)
         n_grown -= len(merged)
         info["merged_chains"] = merged
+    if p.junction_solids:
+        # each voxel near a limb's junction to the solid (limb tube or trunk) it lies deepest in (departure S)
+        depth = _node_depth(idx) if depth is None else depth
+        info["junction_solids"] = redecide_junctions(idx, W, segid, site, types, n_grown, depth, p)
     segments = tuple(
         _make_segment(i, types[i], np.flatnonzero(segid == i), site, pts, Y, p) for i in range(len(types))
     )
