@@ -177,3 +177,99 @@ def split_clasped_chains(W: sp.csr_matrix, pts: np.ndarray, segid: np.ndarray, s
                     "test": test, "flatness": flat, "widening": widen,
                     "pair": tuple(int(nodes[side == k][np.argmin(t[side == k])]) for k in (0, 1))})
     return out
+
+
+def cut_contacts(W: sp.csr_matrix, Y: np.ndarray, lam: np.ndarray, params, grow_ratio: float):
+    """Cut the grid edges between touching surfaces and re-embed, pass by pass (departure G).
+
+    Each pass cuts the edges :func:`segment._graph.contact_edges` finds in the
+    current embedding (with the neighbourhood rule when ``grow_ratio`` > 0)
+    and re-embeds the cut graph, until none is found, ``contact_max_passes``
+    passes are made, a cut would split the graph or the eigen solve fails.
+
+    Parameters
+    ----------
+    W : (n, n) sparse csr
+        The grid graph of the nodes being embedded.
+    Y : (n, d) float64
+        Its eigenmap (unit columns); ``lam`` (d,) its eigenvalues.
+    params : SegmentParams
+        ``n_dims``, ``contact_edge_ratio``, ``contact_grow_hops``, ``contact_max_passes`` and the solver's.
+    grow_ratio : float
+        The neighbourhood rule's ratio (0: off).
+
+    Returns
+    -------
+    W_cut : (n, n) sparse csr
+    Y_cut : (n, d) float64
+    lam_cut : (d,) float64
+    pairs : (k, 2) int64
+        The cut edges' node pairs (i < j), all passes.
+    """
+    from ._graph import contact_edges, drop_edges
+
+    n = W.shape[0]
+    pairs = []
+    for _ in range(params.contact_max_passes):
+        Z = Y * np.sqrt(n)
+        cmask = contact_edges(W, Z, params.contact_edge_ratio, grow_ratio, params.contact_grow_hops)
+        if not cmask.any():
+            break
+        W_try = drop_edges(W, cmask)
+        if connected_components(W_try)[0] > 1:
+            break
+        try:
+            Y2, lam2, _ = laplacian_eigenmap(W_try, params.n_dims, params)
+        except EigenbodyError:
+            break
+        rows = np.repeat(np.arange(n), np.diff(W.indptr))[cmask]
+        cols = W.indices[cmask]
+        pairs.append(np.stack([rows, cols], axis=1)[rows < cols])
+        W, Y, lam = W_try, Y2, lam2
+    return W, Y, lam, (np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64))
+
+
+def chains_across_contacts(chains, pairs: np.ndarray, n: int) -> list:
+    """Indices of the grown chains that hold both nodes of some cut contact edge.
+
+    A chain grown from a hand resting on the hip that runs on into the hip
+    through the edges left beside the cut ones holds both sides of the
+    contact: the cut was narrower than the contact (walk, random_subject(3):
+    3 of its 4 cut edges lie inside the hand + hip chain ``1:0.57(143)``; on
+    the other 79 synth cases and 82 of the standard suite's 86 carves no chain
+    holds a cut edge).
+
+    Parameters
+    ----------
+    chains : sequence of Chain
+        Grown chains (``nodes``: indices into the embedded graph).
+    pairs : (k, 2) int
+        Cut edges' node pairs, as :func:`cut_contacts` returns them.
+    n : int
+        Number of nodes of the embedded graph.
+    """
+    out = []
+    for k, c in enumerate(chains):
+        mine = np.zeros(n, bool)
+        mine[c.nodes] = True
+        if pairs.size and np.any(mine[pairs[:, 0]] & mine[pairs[:, 1]]):
+            out.append(k)
+    return out
+
+
+def chains_split_by(chains, which, W_cut: sp.csr_matrix, min_nodes: int) -> list:
+    """Those of ``chains[which]`` that ``W_cut`` (a wider contact cut) divides into two pieces of at least
+    ``min_nodes`` nodes each: two parts glued by the contact, not one limb that a cut edge merely touches.
+
+    Measured at 2 cm: walk, random_subject(3), the hand + hip chain (143 nodes) falls into 82 + 61 under
+    the neighbourhood cut; the carves' leg chain of stand s4 (2497) and hand_on_knee s4's chain (160), which
+    also hold a cut edge, stay whole (the neighbourhood cut there lowers stand s4's label accuracy by 1.1
+    points).
+    """
+    out = []
+    for k in which:
+        nodes = chains[k].nodes
+        nc, lab = connected_components(W_cut[nodes][:, nodes].tocsr())
+        if nc >= 2 and np.sort(np.bincount(lab))[-2] >= min_nodes:
+            out.append(k)
+    return out

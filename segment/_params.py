@@ -122,13 +122,25 @@ class SegmentParams:
     nodes (median edge length there), and re-embed: two surfaces touching, a hand on a hip (departure G; 0: off)."""
     contact_max_passes: int = 3
     """... at most this many cut-and-re-embed passes."""
-    contact_grow_ratio: float = 0.0
+    contact_grow_ratio: float = 1.5
     """... edges within ``contact_grow_hops`` grid hops of a contact (both nodes) whose length over the local
     gradient exceeds this are cut with it: a hand lying against the hip over many voxels has a few edges above
-    ``contact_edge_ratio`` and many at 2-4 beside them (departure G, wide contacts; 0: off). 1.5 gives walk of
-    random_subject(3) six pure chains (exact voxels; docs/segment.md, G); off until measured end to end."""
+    ``contact_edge_ratio`` and many at 2-4 beside them (departure G, wide contacts; 0: off). At 1.5 walk of
+    random_subject(3) gets six pure chains (exact voxels: the hand + hip chain 1:0.57(143) is gone, arm
+    4:1.00(197), trunk 0.842 -> 0.875); the only one of 80 synth cases that changes, and no standard-suite case
+    changes (with ``contact_grow_across_only``; docs/segment.md, G)."""
     contact_grow_hops: int = 1
     """... that neighbourhood, in grid hops from the contact edges' nodes (0: off)."""
+    contact_grow_across_only: bool = True
+    """... the neighbourhood is cut only where it divides a chain grown after the narrow cut that holds both
+    nodes of a cut edge into two pieces of at least N0 nodes each (it grew across the contact through the
+    edges left beside the cut ones: walk, random_subject(3), whose hand + hip chain holds 3 of the 4 cut edges
+    and falls into 82 + 61 nodes); then the contacts are cut again with the neighbourhood from the uncut
+    graph, re-embedded and grown again. Applied wherever a contact is found instead, the wide cut costs the
+    standard suite 0.4 points of label accuracy (walk s4 0.858 -> 0.815, sit s4 0.729 -> 0.515, kneel s2 0.615
+    -> 0.516: 44-124 edges cut on those carves) and changes run s2 and crouch s2 on exact voxels; with the
+    first half of the gate alone (a chain holds a cut edge) stand s4 loses 1.1 points (its leg chain holds a
+    cut edge but stays whole under the wide cut)."""
     clasp_split: bool = True
     """Split a grown Type 1 chain that is two limbs joined at their tips (clasped hands: the loop's far end is
     the contact, and growing from it takes both forearms as one chain) into its two limbs, each a Type 1 chain

@@ -12,10 +12,10 @@ from capture import EigenbodyError
 
 from ._bend import continue_bent_chains, start_cluster_size
 from ._chains import grown_type1_chains
-from ._contact import split_clasped_chains
+from ._contact import chains_across_contacts, chains_split_by, cut_contacts, split_clasped_chains
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
-from ._graph import build_graph, connected_components, contact_edges, drop_edges
+from ._graph import build_graph, connected_components
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._solids import redecide_junctions
@@ -173,26 +173,28 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     sub = core  # nodes of this round's graph
     Z = Yc * np.sqrt(core.size)
     Wr = Wc
+    cut_pairs = np.zeros((0, 2), np.int64)
+    wide_later = p.contact_grow_ratio > 0 and p.contact_grow_across_only
+    Wc0, Yc0, lam0 = Wc, Yc, lam
     if p.contact_edge_ratio > 0 and embedding is None:
         # grid edges between touching surfaces (a hand on a hip): cut them and re-embed, until none is left
-        n_cut = 0
-        for _ in range(p.contact_max_passes):
-            cmask = contact_edges(Wr, Z, p.contact_edge_ratio, p.contact_grow_ratio, p.contact_grow_hops)
-            if not cmask.any():
-                break
-            W_try = drop_edges(Wr, cmask)
-            if connected_components(W_try)[0] > 1:
-                break
-            try:
-                Y2, lam2, _ = laplacian_eigenmap(W_try, p.n_dims, p)
-            except EigenbodyError:
-                break
-            n_cut += int(cmask.sum() // 2)
-            Wr, Yc, lam, Z = W_try, Y2, lam2, Y2 * np.sqrt(core.size)
-        info["contact_edges"] = n_cut
+        Wr, Yc, lam, cut_pairs = cut_contacts(Wc, Yc, lam, p, 0.0 if wide_later else p.contact_grow_ratio)
+        Z = Yc * np.sqrt(core.size)
+        info["contact_edges"] = int(len(cut_pairs))
     Y = _fill_embedding(W, core, Yc, n)
     for rnd in range(p.max_rounds):
         chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n)
+        across = chains_across_contacts(chains, cut_pairs, core.size) if rnd == 0 and wide_later else []
+        if across:
+            # a chain grew across a cut contact: the contact is wider than its cut edges. Cut it with its
+            # neighbourhood (contact_grow_ratio); where that divides the chain in two, grow again (G, wide)
+            wide = cut_contacts(Wc0, Yc0, lam0, p, p.contact_grow_ratio)
+            if chains_split_by(chains, across, wide[0], start_cluster_size(p, n)):
+                Wr, Yc, lam, cut_pairs = wide
+                Z = Yc * np.sqrt(core.size)
+                Y = _fill_embedding(W, core, Yc, n)
+                info["contact_edges_wide"] = int(len(cut_pairs))
+                chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n)
         info.setdefault("attempts", []).append(attempts)
         if p.bend_chains:
             # a chain stopped at a bend is grown on from its end (departure R)

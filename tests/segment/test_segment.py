@@ -89,9 +89,6 @@ _OPEN_FAILS = {
                 "its mode is not among the first six eigenvectors)",
     ("run", 2): "arm 4:0.899(328): its continuation (M) runs on past the shoulder joint into the trunk's "
                 "shoulder (36 trunk voxels; without M 4:1.00(245), trunk 0.858)",
-    ("walk", 3): "a hand + hip chain 1:0.57(143): the contact is wider than the edges departure G cuts; "
-                 "trunk 0.842 (six pure chains, trunk 0.875, with contact_grow_ratio=1.5, off by default: "
-                 "test_wide_contact_is_cut_with_its_neighbourhood)",
     ("run", 3): "trunk 0.841 (0.769 without departure R: the leg chain stopped at the knee, 320 of 803 voxels, "
                 "is grown up the thigh to 641, bend_chains); still under 0.87: the Type 2 arm chain 4:1.00(195) "
                 "leaves 150 arm voxels in the trunk, and each leg's top (157-162 voxels) stays there "
@@ -166,9 +163,10 @@ def test_hand_touching_a_hip_gives_an_arm_chain(shapes):
 def test_wide_contact_is_cut_with_its_neighbourhood(shapes):
     # walk, random_subject(3): the hand lies against the hip over many voxels; departure G cuts the 4 strongest
     # contact edges only and the hand + hip chain stays (1:0.57(143)); cutting also the edges next to them whose
-    # ratio exceeds 1.5 (contact_grow_ratio, off by default) separates the hand: six pure chains
+    # ratio exceeds 1.5 (contact_grow_ratio, on; tests/segment/test_topology.py checks its gate) separates the
+    # hand: six pure chains
     idx, pts, lab = shapes.synth_body("walk", 0.02, 3)
-    before = shapes.purity_table(shapes.segment_body("walk", 0.02, 3), lab)
+    before = shapes.purity_table(segment_nodes(idx, pts, SegmentParams(contact_grow_ratio=0.0)), lab)
     assert sorted(t[2] for t in before) != [1, 2, 3, 4, 5, 6], before
     seg = segment_nodes(idx, pts, SegmentParams(contact_grow_ratio=1.5))
     table = shapes.purity_table(seg, lab)

@@ -47,3 +47,36 @@ def test_retry_leaves_kept_continuations_alone(shapes):
     on = shapes.segment_body("walk", 0.02, None, PRESSED)
     assert len(off.info["extended_chains"]) == 2
     assert np.array_equal(off.segment_id, on.segment_id)
+
+
+NARROW_CUT = SegmentParams(contact_grow_ratio=0.0)
+UNGATED_WIDE_CUT = SegmentParams(contact_grow_across_only=False)
+
+
+def test_chain_across_a_cut_contact_gets_the_wide_cut(shapes):
+    # walk, random_subject(3): the hand lies against the hip over many voxels. Departure G's narrow cut takes
+    # the 4 strongest edges; the chain grown from the hand runs on into the hip through the edges beside them
+    # (1:0.57(143) holds 3 of the 4 cut edges) and the arm is a thin piece. The wide cut (edges beside the cut
+    # ones with ratio > 1.5) divides that chain into 82 + 61 nodes, so it is made and the chains regrown
+    idx, pts, lab = shapes.synth_body("walk", 0.02, 3)
+    narrow = shapes.segment_body("walk", 0.02, 3, NARROW_CUT)
+    wide = shapes.segment_body("walk", 0.02, 3)
+    assert "contact_edges_wide" not in narrow.info
+    assert any(t[2] == 1 and t[1] < 500 for t in shapes.purity_table(narrow, lab))  # the hand + hip chain
+    assert wide.info["contact_edges_wide"] > narrow.info["contact_edges"]
+    table = shapes.purity_table(wide, lab)
+    assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    assert all(t[3] >= (0.87 if t[2] == 1 else 0.95) for t in table), table
+
+
+def test_wide_cut_is_not_made_where_no_chain_crosses_a_contact(shapes):
+    # run, random_subject(2): 3 contact edges are cut and no chain holds one, so the wide cut is not made;
+    # made anyway (ungated) it cuts 18 edges, 11 of them inside the arm, and the segmentation changes (the arm
+    # chain is no longer continued, departure M)
+    gated = shapes.segment_body("run", 0.02, 2)
+    narrow = shapes.segment_body("run", 0.02, 2, NARROW_CUT)
+    ungated = shapes.segment_body("run", 0.02, 2, UNGATED_WIDE_CUT)
+    assert "contact_edges_wide" not in gated.info
+    assert np.array_equal(gated.segment_id, narrow.segment_id)
+    assert ungated.info["contact_edges"] > gated.info["contact_edges"]
+    assert not np.array_equal(ungated.segment_id, narrow.segment_id)
