@@ -24,7 +24,7 @@ import re
 import tomllib
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields, is_dataclass, replace
 from pathlib import Path
 
@@ -44,6 +44,7 @@ __all__ = [
     "config_to_dict",
     "dump_config",
     "field_help",
+    "params_table",
 ]
 
 
@@ -553,13 +554,40 @@ def _toml_value(v) -> str:
     return json.dumps(str(v))
 
 
-def dump_config(config: Config, fmt: str = "toml") -> str:
-    """The config as TOML (``None`` fields are written as comments) or JSON."""
+def params_table(cls: type, params: object | None = None) -> str:
+    """A Markdown table of a parameters dataclass: name, value, help text.
+
+    ``params`` (an instance of ``cls``) gives the values; by default the
+    dataclass's own defaults. The docs' parameter tables are this output
+    (``eigenbody config --format markdown --section NAME``), and a test
+    checks them against it, so they cannot go stale.
+    """
+    params = cls() if params is None else params
+    rows = ["| parameter | default | what it does |", "|---|---|---|"]
+    for f in fields(cls):
+        text = field_help(cls, f).replace("|", "\\|")
+        rows.append(f"| `{f.name}` | `{getattr(params, f.name)!r}` | {text} |")
+    return "\n".join(rows) + "\n"
+
+
+def dump_config(config: Config, fmt: str = "toml", sections: Sequence[str] | None = None) -> str:
+    """The config as TOML (``None`` fields are written as comments), JSON or Markdown tables.
+
+    ``sections`` restricts the output to those sections (all by default).
+    """
+    if sections:
+        unknown = [s for s in sections if s not in config]
+        if unknown:
+            raise EigenbodyError(f"--section: unknown section {unknown[0]!r}; expected one of {', '.join(config)}")
+        config = Config({s: config[s] for s in sections})
+    if fmt == "markdown":
+        return "\n".join(f"### `{type(prm).__name__}` ({name})\n\n{params_table(type(prm), prm)}"
+                         for name, prm in config.items())
     data = config_to_dict(config)
     if fmt == "json":
         return json.dumps(data, indent=2) + "\n"
     if fmt != "toml":
-        raise EigenbodyError(f"config format must be 'toml' or 'json', got {fmt!r}")
+        raise EigenbodyError(f"config format must be 'toml', 'json' or 'markdown', got {fmt!r}")
     lines = []
     for section, table in data.items():
         lines.append(f"[{section}]")

@@ -17,12 +17,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from eigenbody.config import add_config_arguments
 
     p.add_argument("--dump", action="store_true", help="print the configuration (the default action)")
-    p.add_argument("--format", choices=("toml", "json"), default="toml", help="output format (default: toml)")
+    p.add_argument("--format", choices=("toml", "json", "markdown"), default="toml",
+                   help="output format (default: toml; markdown: a table per section with each field's help, "
+                        "as in docs/)")
+    p.add_argument("--section", action="append", metavar="NAME",
+                   help="print only this section (repeatable; default: all)")
     add_config_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
     from eigenbody.config import config_from_args, dump_config
 
-    print(dump_config(config_from_args(args), args.format), end="")
+    print(dump_config(config_from_args(args), args.format, args.section), end="")
     return 0
