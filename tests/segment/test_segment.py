@@ -85,10 +85,15 @@ _OPEN_FAILS = {
     ("walk", 1): "trunk 0.856 (0.831 before extend_thin_from_body: the pressed upper arm is now continued, "
                  "3:0.99(399) of 518); the other arm is a thin piece 4:0.98(373) of 501 that leaves 135 arm "
                  "voxels in the trunk, and the legs' tops (225 + 261 voxels) stay there",
-    ("run", 1): "5 chains, trunk 0.726: one arm has no chain (hand on the hip, upper arm on the trunk: a loop; "
-                "its mode is not among the first six eigenvectors)",
+    ("run", 1): "5 chains, trunk 0.726: arm 4 has no chain (hand on the hip, upper arm on the trunk: a loop; its "
+                "first mode is the 8th eigenvector, 0.74 of its energy there, <= 0.07 in the first six) and leg "
+                "6's thigh stays in the trunk (the chain holds 579 of 1405); the arm-trunk contact is 665 edges at "
+                "ratios <= 3.04 and the arm-thigh one 52 at <= 2.32, under departure G's 4: no cut opens the loop",
     ("run", 2): "arm 4:0.899(328): its continuation (M) runs on past the shoulder joint into the trunk's "
-                "shoulder (36 trunk voxels; without M 4:1.00(245), trunk 0.858)",
+                "shoulder (33 trunk voxels; without M 4:1.00(245), trunk 0.858). From its second layer on the "
+                "tube holds trunk voxels (5 of 22, then 10 of 20) that are as thin as the arm and no deeper than "
+                "its tube (junction_solids leaves it at 0.899): the subject-2 shoulder overshoot; stopped after "
+                "that layer the trunk would be 0.868",
     ("run", 3): "trunk 0.841 (0.769 without departure R: the leg chain stopped at the knee, 320 of 803 voxels, "
                 "is grown up the thigh to 641, bend_chains); still under 0.87: the Type 2 arm chain 4:1.00(195) "
                 "leaves 150 arm voxels in the trunk, and each leg's top (157-162 voxels) stays there "
