@@ -10,7 +10,7 @@ top. Both solids are modelled near each limb chain's attached end:
   its *local* radius ``R``, the median of (distance from the axis + body
   depth) over the chain's last ``junction_window`` x its radius before the
   end (on a cylinder every voxel has ``perp + depth = R``; local, because a
-  head chain's attached half holds the head and the neck, 3.8 and 2.8 node
+  head chain's attached half holds the head and the neck, 3.8 and 3.1 node
   spacings at 2 cm). The tube is closed at the chain's end by a hemisphere,
   so its depth at a point is ``R - sqrt(perp^2 + max(s, 0)^2)`` (``s`` along
   the axis past the end);
