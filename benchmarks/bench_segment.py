@@ -447,6 +447,8 @@ def open_cases(overrides: dict) -> None:
     names = {1: "trunk", 2: "head", 3: "arm L", 4: "arm R", 5: "leg L", 6: "leg R"}
     per = {k: [] for k in names}
     n_six, times = 0, []
+    floors = (0.87, 0.90, 0.93, 0.95)
+    passing = dict.fromkeys(floors, 0)  # test_open_pose_gives_six_pure_chains' purity checks, trunk at each floor
     print(f"open poses x subjects at 2 cm, overrides {overrides or 'none'}; label:purity(size) per chain")
     for sub in (None, 1, 2, 3):
         subj = synth.default_subject() if sub is None else synth.random_subject(sub)
@@ -458,11 +460,16 @@ def open_cases(overrides: dict) -> None:
             pur = _purities(seg, lab[occ])
             six = sorted(q[0] for q in pur) == [1, 2, 3, 4, 5, 6]
             n_six += six
+            limbs_pure = six and all(q[1] >= 0.95 for q in pur if q[0] != 1)
+            for f in floors:
+                passing[f] += limbs_pure and all(q[1] >= f for q in pur if q[0] == 1)
             for q in pur:
                 per[q[0]].append(q[1])
             print(f"{pose:>9} {'default' if sub is None else sub:>7} {'six' if six else len(pur):>4} {t:5.2f}s  "
                   + " ".join(f"{q[0]}:{q[1]:.2f}({q[2]})" for q in pur), flush=True)
     print(f"one chain per part: {n_six}/{len(times)}; whole segmentation {max(times):.2f} s at most")
+    print("six chains, limbs >= 0.95 and the trunk >= " + " / ".join(f"{f:.2f}" for f in floors) + ": "
+          + " / ".join(str(passing[f]) for f in floors) + f" of {len(times)}")
     print("  ".join(f"{names[k]} min {min(v):.3f} mean {np.mean(v):.3f}" for k, v in per.items() if v))
 
 
