@@ -340,9 +340,9 @@ class SegmentParams:
     """Re-decide the voxels near each limb chain's attached end by solids: each goes to the limb's tube or to
     the trunk, whichever it lies deeper in (synth's truth: the solid a point lies deepest in), so the legs
     reach up beside the pelvis and the head down its neck (departure S, ``segment/_solids.py``). Off by
-    default: on exact voxels (the 24 open cases at 2 cm) the trunk's mean purity rises 0.890 -> 0.909 (with
-    ``fork_chains`` 0.917 -> 0.936) and the cases passing the six-chain test's purities with the trunk at 0.95
-    2 -> 6 (9 -> 12), no limb's minimum falls (the arms' mean 0.989 -> 0.983: the shoulder's top is as thin
+    default: on exact voxels (the 24 open cases at 2 cm, at 87e424f) the trunk's mean purity rises 0.905 ->
+    0.918 (with ``fork_chains`` 0.932 -> 0.945) and the cases passing the six-chain test's purities with the
+    trunk at 0.95 2 -> 6 (9 -> 12), no limb's minimum falls (the arms' mean 0.989 -> 0.983: the shoulder's top is as thin
     as the arm); on the standard suite's carves label accuracy 83.7 -> 83.6 %, registrations correct 63 -> 62
     %, joint median 27.9 -> 28.5 mm (sit s3 loses its registration, kneel s3's arms take shoulder voxels,
     a_pose s4's purer chains are fitted worse)."""
@@ -361,8 +361,8 @@ class SegmentParams:
     spacings on the default T pose at 2 cm)."""
     junction_tol: float = 0.4
     """... ``"depth"`` model: a voxel is the limb's when the body there is at most this many node spacings
-    deeper than the tube (averaged over the voxel and its grid neighbours). 24 open cases, 0.3 / 0.4 / 0.5 /
-    0.75: trunk mean 0.904 / 0.909 / 0.914 / 0.926, passing at trunk 0.95 5 / 6 / 6 / 8, limbs' minimum 0.899
+    deeper than the tube (averaged over the voxel and its grid neighbours). 24 open cases (before 63edb3b,
+    whose walk s3 fix adds 0.015 to every trunk mean), 0.3 / 0.4 / 0.5 / 0.75: trunk mean 0.904 / 0.909 / 0.914 / 0.926, passing at trunk 0.95 5 / 6 / 6 / 8, limbs' minimum 0.899
     / 0.899 / 0.893 / 0.886 (0.4: star s2's arms 0.991 -> 0.954; 0.5: -> 0.949; 0.75: the T pose's arms 0.993
     -> 0.948, star s2's 0.925, the head takes the trunk's neck base, 0.964)."""
     junction_min_widening: float = 0.0
