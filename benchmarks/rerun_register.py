@@ -36,6 +36,14 @@ values as on the command line)::
         rules:joint_scale_level_gain=1.043,bend_from_proximal_joint=true \
         [--cases 'clean-sit-*'] [--out DIR]
 
+``--also CACHE`` (repeatable) runs base and every variant on further caches of
+the same cases, in columns ``CACHE:variant`` (fork off and on in one table, the
+changes listed against the first cache's base); ``--joints`` adds a per-joint
+median / p90 table::
+
+    python benchmarks/rerun_register.py run /tmp/cache-std --also /tmp/cache-fork \
+        bend:bend_from_proximal_joint=true --joints
+
 On a cache made with the default parameters, ``base`` gives the figures of
 ``eigenbody eval`` with the same options exactly (per case and per class), as
 long as register and the scoring have not changed since the cache was made;
