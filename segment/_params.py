@@ -292,10 +292,18 @@ class SegmentParams:
     arm and trunk (6-10 of its 22 tube nodes a layer are thin, so its continuation ends after 2.1 r and is
     given back: arm 1.00(233) of 518 voxels), not by the trunk's (arm 0.99(399), trunk 0.831 -> 0.856).
     Exact voxels, 80 synth cases: 5 change (walk s1, hand_on_knee s1, leg_raised s1, kneel s3, lean s3; arms
-    0.97-0.99, more of each arm). Standard suite: label accuracy 83.69 -> 83.70 %, correct 63 % -> 63 %, joint
-    median 28.1 -> 27.8 mm (walk s1 24.7 -> 15.4, stand s1 19.0 -> 13.2, stand s4 25.0 -> 29.5). With the
-    trunk's ball for every chain (not only as a retry): 83.5 %, 60 % (hands_clasped s1, kneel s4 lost).
+    0.97-0.99, more of each arm). Standard suite (with ``extend_retry_min_thin_fraction``): label accuracy
+    83.69 -> 83.70 %, correct 63 % -> 63 %, joint median 28.1 -> 28.0 mm (stand s1 0.890 -> 0.896, 19.0 ->
+    13.2 mm; stand s4 0.887 -> 0.880, 25.0 -> 29.5 mm). With the trunk's ball for every chain (not only as a
+    retry): 83.5 %, 60 % (hands_clasped s1, kneel s4 lost).
     Departure M; docs/segment.md, "M: the pressed arm"."""
+    extend_retry_min_thin_fraction: float = 0.45
+    """... a retried continuation is kept only when at least this fraction of the tube's candidates in its
+    layers are thin at the trunk's ball: a limb, pressed into the trunk or not, has most of its cross-section
+    free of the trunk's balls (the retries kept on the 80 synth cases: walk s1 0.62, hand_on_knee s1 0.57,
+    leg_raised s1 0.96, kneel s3 0.77, lean s3 1.00), a strip of the trunk's surface past the shoulder about a
+    third (reach_up, default subject at 3 cm turned 35 deg: 0.35; kept, it took 34 trunk voxels into the arm,
+    3:0.98(121) -> 0.82(155), tests/register/test_register_pipeline.py)."""
     extend_tube_factor: float = 1.2
     """... a candidate's largest distance from the axis, as a multiple of the end radius."""
     extend_min_layer_fraction: float = 0.35

@@ -1103,8 +1103,11 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
             key = round(R, 2)
             if key not in thin_cache:
                 thin_cache[key] = local_thin_mask(idx, R, depth)
-            taken, length = _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin_cache[key], p)
-            if taken and length >= p.extend_min_length * r:
+            taken, length, n_tube = _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin_cache[key], p)
+            # the trunk's ball is kept for a tube (a limb, pressed into the trunk or not: most of its cross-section
+            # thin), not for a strip of the trunk's surface past the shoulder (about a third)
+            tube_ok = R == balls[0] or sum(x.size for x in taken) >= p.extend_retry_min_thin_fraction * n_tube
+            if taken and length >= p.extend_min_length * r and tube_ok:
                 break
         else:
             continue
@@ -1117,7 +1120,8 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
 
 
 def _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin, p: SegmentParams):
-    """(layers taken, length along the end axis in node spacings) of one continuation of a chain (departure M).
+    """(layers taken, length along the end axis in node spacings, tube candidates of the layers taken) of one
+    continuation of a chain (departure M).
 
     From the attached end zone ``end``, layer by layer (grid hops), the free
     neighbours of the front that lie within ``extend_tube_factor * r`` of the
@@ -1132,6 +1136,7 @@ def _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin, p: SegmentP
     frontier = end
     recent = win
     length = 0.0
+    n_tube = 0
     while frontier.size and length <= p.extend_max_length * r:
         nb = np.unique(W[frontier].indices)
         nb = nb[(segid[nb] < 0) & ~inset[nb]]
@@ -1141,11 +1146,13 @@ def _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin, p: SegmentP
         ax = d @ a
         perp = np.linalg.norm(d - ax[:, None] * a, axis=1)
         nb = nb[(perp <= p.extend_tube_factor * r) & (ax >= -r)]
+        n_in_tube = nb.size
         nb = nb[thin[nb]]
         if nb.size == 0:
             break
         if len(taken) >= 3 and nb.size < p.extend_min_layer_fraction * np.median([x.size for x in taken[:3]]):
             break
+        n_tube += n_in_tube
         inset[nb] = True
         taken.append(nb)
         frontier = nb
@@ -1160,4 +1167,4 @@ def _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin, p: SegmentP
             o = X[recent].mean(axis=0)
             if a @ a0 < np.cos(np.radians(p.extend_max_turn_deg)):
                 break
-    return taken, length
+    return taken, length, n_tube

@@ -80,3 +80,26 @@ def test_wide_cut_is_not_made_where_no_chain_crosses_a_contact(shapes):
     assert np.array_equal(gated.segment_id, narrow.segment_id)
     assert ungated.info["contact_edges"] > gated.info["contact_edges"]
     assert not np.array_equal(ungated.segment_id, narrow.segment_id)
+
+
+def test_retry_is_not_kept_along_a_strip_of_the_trunks_surface():
+    # reach_up, default subject at 3 cm turned 35 deg: the raised arm's continuation past the shoulder is too
+    # short with the chain's own ball; with the trunk's ball it runs on along the shoulder's surface, where
+    # only 0.35 of the tube's candidates are thin (a strip, not a tube: the kept retries have 0.57-1.00), so it
+    # is given back (extend_retry_min_thin_fraction 0.45); kept, the arm chain takes 34 trunk voxels
+    import carve
+    import synth
+    from segment import segment_grid
+
+    body = synth.pose_body(synth.default_subject(), "reach_up", (0.0, 0.0, 0.0), 35.0)
+    origin, occ, lab = synth.voxelize_body(body, 0.03)
+    grid = carve.VoxelGrid(origin, 0.03, occ)
+    purity = {}
+    for gate in (0.45, 0.0):
+        seg = segment_grid(grid, SegmentParams(extend_retry_min_thin_fraction=gate))
+        tl = lab[tuple(seg.node_index.T)]
+        arm = [s for s in seg.segments if np.bincount(tl[s.nodes]).argmax() == 3]
+        assert len(arm) == 1
+        purity[gate] = np.mean(tl[arm[0].nodes] == 3)
+        assert bool(seg.info["extended_chains"]) == (gate == 0.0)
+    assert purity[0.45] >= 0.95 and purity[0.0] < 0.9, purity
