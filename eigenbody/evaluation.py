@@ -43,7 +43,7 @@ __all__ = [
 
 #: Name of the paper's method in tables.
 METHOD = "eigenbody"
-SUITES = ("quick", "standard")
+SUITES = ("quick", "standard", "heldout")
 POSE_CLASSES = ("open", "contact", "other")
 
 
@@ -98,7 +98,7 @@ def _suite_path(name_or_path: str) -> Path:
 
 
 def load_suite(name_or_path: str) -> Suite:
-    """Read a suite (by name: ``quick``, ``standard``; or a JSON path) and expand its cases."""
+    """Read a suite (by name: ``quick``, ``standard``, ``heldout``; or a JSON path) and expand its cases."""
     import synth
 
     from .baselines import BASELINES

@@ -1,4 +1,4 @@
-"""``eigenbody eval --suite quick|standard --out DIR``: score the method and the baselines."""
+"""``eigenbody eval --suite quick|standard|heldout --out DIR``: score the method and the baselines."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from eigenbody.config import add_config_arguments
 
     p.add_argument("--suite", default="quick",
-                   help="suite name (quick, standard) or a suite .json file (default: quick)")
+                   help="suite name (quick, standard, heldout) or a suite .json file (default: quick)")
     p.add_argument("--out", help="output folder (written atomically)")
     p.add_argument("--workers", type=int, default=None,
                    help="processes running cases in parallel (default: the number of CPU cores)")
