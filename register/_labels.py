@@ -25,7 +25,7 @@ from ._model import BodyModel
 from ._params import RegisterParams
 from ._records import Candidate, Registration
 
-__all__ = ["fill_labels", "label_volume", "node_graph"]
+__all__ = ["fill_labels", "label_volume", "node_graph", "proximal_fill"]
 
 
 def node_graph(node_index: np.ndarray, spacing_m: float = 1.0):
@@ -164,3 +164,55 @@ def label_volume(grid, segmentation: Segmentation, registration: Registration) -
     vol = np.zeros(shape, np.uint8)
     vol[tuple(idx.T)] = labels.astype(np.uint8)
     return vol
+
+
+def proximal_fill(seg: Segmentation, labels: np.ndarray, model: BodyModel, parts_terms: dict,
+                  skeleton: dict, stature_m: float, params: RegisterParams) -> tuple[np.ndarray, dict]:
+    """Folded-limb label fill (``RegisterParams.proximal_fill``).
+
+    Parameters
+    ----------
+    seg : Segmentation
+        The segmentation registered (its nodes are those ``labels`` refers to).
+    labels : (n,) uint8
+        Node labels (model label ids, 0 = unassigned) after the junction refinement.
+    parts_terms : dict part name -> dict
+        ``Candidate.terms["parts"]`` of the registration (``z_length``, ``z_thickness``).
+    skeleton : dict part name -> (s, 3) float64
+        Skeleton curves, proximal to distal, world metres.
+    stature_m : float
+        The registration's stature, metres.
+
+    Returns
+    -------
+    labels : (n,) uint8
+        A copy with, for each part that qualifies, the root-labelled nodes within
+        ``PartSpec.proximal_fill_ratio * stature_m`` (through the voxel graph) of
+        its skeleton's proximal end relabelled as the part.
+    info : dict part name -> int
+        Nodes relabelled per part (parts that qualified).
+    """
+    out = np.array(labels, np.uint8, copy=True)
+    info: dict[str, int] = {}
+    if not params.proximal_fill or not np.isfinite(stature_m) or stature_m <= 0:
+        return out, info
+    ids = model.label_ids
+    root_id = ids[model.root.name]
+    graph = None
+    for spec in model.parts[1:]:
+        t = parts_terms.get(spec.name)
+        if spec.proximal_fill_ratio is None or t is None or spec.name not in skeleton:
+            continue
+        if not (t["z_length"] <= -params.proximal_fill_min_shortfall_z
+                and t["z_thickness"] <= params.proximal_fill_max_z_thickness):
+            continue
+        if graph is None:
+            graph = node_graph(seg.node_index, _spacing(seg))
+        pts = np.asarray(seg.points_world, np.float64)
+        src = int(np.argmin(np.linalg.norm(pts - np.asarray(skeleton[spec.name][0]), axis=1)))
+        reach = spec.proximal_fill_ratio * stature_m
+        d = dijkstra(graph, indices=src, limit=reach)
+        take = (d <= reach) & (labels == root_id)
+        out[take] = ids[spec.name]
+        info[spec.name] = int(take.sum())
+    return out, info

@@ -114,6 +114,17 @@ class PartSpec:
         (synth: a sphere of the shoulder's radius, deeper than the trunk's
         there), which a plane through a well-placed shoulder would hand to the
         trunk. Not for the root.
+    proximal_fill_ratio : float or None
+        Folded-limb label fill (``RegisterParams.proximal_fill``): when the
+        part's chain is much shorter than its prior (``z_length`` at most
+        ``-RegisterParams.proximal_fill_min_shortfall_z``) at a limb's thickness,
+        the chain is the distal piece only and its proximal piece lies in the
+        root's segment; the root's voxels within this many times the stature
+        (through the voxel graph) of the chain's proximal end become the
+        part's. The human legs have 0.15: sitting or crouching, the thighs
+        lie against the belly and segmentation leaves only the shins. ``None``
+        (the arms: their short chains are the norm, the upper arm's top lies
+        in the shoulder) = never. Not for the root.
     """
 
     name: str
@@ -128,6 +139,7 @@ class PartSpec:
     volume: LogNormalPrior | None = None
     align: RisePrior | None = None
     junction_keep_behind_radii: float | None = None
+    proximal_fill_ratio: float | None = None
 
 
 @dataclass(frozen=True)
@@ -380,7 +392,14 @@ def _validate(m: BodyModel) -> None:
     if m.parts[0].junction_keep_behind_radii is not None:
         raise _err(m.name, f"part {m.parts[0].name!r}: the root has no "
                    "'junction_keep_behind_radii' (it is what the other parts are cut from)")
+    if m.parts[0].proximal_fill_ratio is not None:
+        raise _err(m.name, f"part {m.parts[0].name!r}: the root has no 'proximal_fill_ratio' "
+                   "(it is what the other parts take voxels from)")
     for p in m.parts:
+        f = p.proximal_fill_ratio
+        if f is not None and not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
+            raise _err(m.name, f"part {p.name!r}: proximal_fill_ratio must be a number > 0 or "
+                       f"null, found {f!r}")
         c = p.junction_keep_behind_radii
         if c is not None and not (isinstance(c, (int, float)) and math.isfinite(c) and c >= 0):
             raise _err(m.name, f"part {p.name!r}: junction_keep_behind_radii must be a number "
@@ -507,6 +526,8 @@ def body_model_from_dict(d: dict, source: str = "<dict>") -> BodyModel:
                 align=None if p.get("align") is None else _rise(p["align"], where + ".align"),
                 junction_keep_behind_radii=None if p.get("junction_keep_behind_radii") is None
                 else float(p["junction_keep_behind_radii"]),
+                proximal_fill_ratio=None if p.get("proximal_fill_ratio") is None
+                else float(p["proximal_fill_ratio"]),
             ))
         joints = tuple(
             JointSpec(

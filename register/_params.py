@@ -295,6 +295,42 @@ class RegisterParams:
     junction_depth_margin_voxels: float = 1.0
     """... the margin of that depth test, in voxels."""
 
+    proximal_fill: bool = True
+    """Folded-limb label fill (a departure from the paper; after the junction
+    refinement): a part with ``PartSpec.proximal_fill_ratio`` (the human legs,
+    0.15) whose chain is far shorter than its prior (``z_length`` <=
+    ``-proximal_fill_min_shortfall_z``) at no more than a limb's thickness
+    (``z_thickness`` <= ``proximal_fill_max_z_thickness``) is taken for its
+    distal piece (a shin with the foot) whose proximal piece (the thigh) the
+    segmentation left in the root's segment: the root-labelled voxels within
+    ``proximal_fill_ratio * stature`` of the chain's proximal end through the
+    voxel graph become the part's. Sitting and crouching, the thighs lie
+    against the belly and make 32-40 % of the root segment's voxels (standing:
+    10-14 %). Cached standard suite (benchmarks/rerun_register.py, strict label
+    accuracy): all 83.70 -> 84.36 %, other 80.87 -> 82.43, contact 81.04 ->
+    81.14, noisy 73.67 -> 74.51, open unchanged; crouch s1 0.645 -> 0.793,
+    crouch s3 0.706 -> 0.840, crouch s4 0.553 -> 0.655, sit s1 0.692 ->
+    0.739, sit s3 0.666 -> 0.705, kneel s2 0.615 -> 0.646, arms_crossed s3
+    0.787 -> 0.810, noisy hands_on_hips s3 0.767 -> 0.817; no case lower,
+    registrations and joints unchanged (labels only). A reach of 0.2 / 0.25
+    (node labels, prototype) gains less / loses on crouch s1 (0.731 / 0.595
+    against 0.789 at 0.15): the ball grows into the belly. False switches it
+    off."""
+
+    proximal_fill_min_shortfall_z: float = 2.0
+    """... the chain's length z-score (against the part's prior at the
+    candidate's stature) at most minus this. Complete legs of children (synth
+    subject 3, shorter legs for their height) have -1.05 to -1.65: at 1.2
+    walk s3 (-1.48) loses 4.5 points, run s3 6.6, kneel s3 6.9; at 1.0
+    stand s3 loses 8.5. 1.5 gains a little more (all 84.52 %: hand_on_knee
+    s3 +4.2, kneel s4 +5.1) but sits 0.02 from walk s3's complete leg; the
+    shin-only legs that gain at 2.0 have -2.15 to -4.2."""
+
+    proximal_fill_max_z_thickness: float = 1.0
+    """... and its thickness z-score at most this: a shin has -1.6 to +0.1;
+    a piece of the trunk taken for a leg (hand_on_knee s2, +2.7) is left
+    alone (with the gate at 3 it loses 2.9 points)."""
+
     upright_weight: float = 1.0
     """Weight of the world-up term: each part with a ``rise`` prior in the body
     model adds ``upright_weight * log N(cos; mean, sigma)`` for the cosine

@@ -41,7 +41,7 @@ from segment import ChainEnd, Segmentation
 from ._chains import Chain, build_chains, connection_table
 from ._joints import estimate_joints, skeleton_of
 from ._joints import joint_scale as joint_scale_of
-from ._labels import _spacing, fill_labels
+from ._labels import _spacing, fill_labels, proximal_fill
 from ._model import BodyModel, default_body_model
 from ._params import RegisterParams
 from ._records import Candidate, Registration
@@ -742,6 +742,8 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
                              body_stature_m=stature)
     labels, refine_info = refine_junction_labels(pts, labels, model, skel, joints, stature, params,
                                                  seg.node_index, _spacing(seg))
+    labels, fill_info["proximal_fill"] = proximal_fill(seg, labels, model, best.terms["parts"], skel,
+                                                       stature, params)
     missing = tuple(best.terms["missing"])
     merged = {k: v for k, v in best.terms["parts"].items() if len(v["segments"]) > 1}
     leftover = sorted(best.terms["leftover"])
@@ -779,6 +781,10 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
         msg.append(f"{len(best.terms['contacts'])} end connection(s) treated as contacts (pseudo "
                    "joints)" + (f"; loop-back (Type 2) chains broken at their distal end: "
                                 f"{', '.join(loops)}" if loops else ""))
+    if fill_info["proximal_fill"]:
+        msg.append("folded limbs (chain far shorter than its prior): root voxels near the chain's "
+                   "proximal end relabelled: " + ", ".join(
+                       f"{k} {v}" for k, v in fill_info["proximal_fill"].items()))
     msg.append(sides["message"])
     info.update(
         seconds=time.perf_counter() - t0, seconds_enumerate=t_enum - t0, fill=fill_info,

@@ -48,6 +48,8 @@ def test_toml_and_json_give_the_same_model(tmp_path):
                 lines.append(f"{k} = {{ mean = {p[k]['mean']}, sigma = {p[k]['sigma']} }}")
         if p.get("junction_keep_behind_radii") is not None:
             lines.append(f"junction_keep_behind_radii = {p['junction_keep_behind_radii']}")
+        if p.get("proximal_fill_ratio") is not None:
+            lines.append(f"proximal_fill_ratio = {p['proximal_fill_ratio']}")
     path = tmp_path / "h.toml"
     path.write_text("\n".join(lines) + "\n")
     m = register.load_body_model(path)
