@@ -356,3 +356,118 @@ def estimate_joints(model: BodyModel, skel: dict[str, np.ndarray], stature_m: fl
         if spec.kind in ("along", "proximal") and spec.part != model.root.name:
             out[f"__proximal__{spec.part}"] = p
     return {j.name: out[j.name] for j in model.joints if j.name in out}
+
+
+def folded_limb_joints(model: BodyModel, skel: dict[str, np.ndarray], joints: dict[str, np.ndarray],
+                       filled_points: dict[str, np.ndarray], filled_nodes: dict[str, int],
+                       n_nodes: int, stature_m: float, params: RegisterParams,
+                       left_axis: np.ndarray | None = None):
+    """Joints and skeleton of limbs that the folded-limb label fill extended.
+
+    ``RegisterParams.proximal_fill_joints``. A part in ``filled_points`` is a
+    limb whose chain is its distal piece (the lower shin with the foot) and
+    whose proximal piece (the thigh, with the top of the shin) the
+    ``proximal_fill`` took back from the root's voxels (at least
+    ``params.proximal_fill_joints_min_share * n_nodes`` of them, ``filled_nodes``). With the model's rules
+    (the proximal joint's ``extend_ratio`` L, human legs 0.46, and the bend
+    joint's ``fraction`` f, 0.47) at the registration's stature (the chain
+    length fit is too small here: its legs are short): the middle joint (the
+    knee) lies ``(1 - f) * L * stature`` of arc from the distal joint (the
+    ankle) up the chain, on along its proximal tangent (the last 0.1 stature)
+    past its end; the proximal joint (the hip) ``f * L * stature`` from the
+    knee towards the mean of the filled points farther than half that from
+    the knee (all filled points where none are), then moved across the body
+    (along ``left_axis``) to ``params.proximal_fill_joints_lateral_ratio *
+    stature`` from the root chain's proximal end, on the knee's side (where
+    ``left_axis`` is known and the ratio > 0). The skeleton curve gets the
+    straight thigh (hip -> knee) in front of the chain's curve from the knee
+    down; ``mean`` joints (the pelvis) are recomputed.
+
+    Parameters
+    ----------
+    skel : dict part name -> (s, 3) float64
+        Skeleton curves, proximal to distal, world metres.
+    joints : dict joint name -> (3,) float64
+        The joints from ``estimate_joints``, world metres.
+    filled_points : dict part name -> (m, 3) float64
+        World points (metres) of the nodes the fill relabelled, per part
+        (where two parts' fills overlap, the later part's).
+    filled_nodes : dict part name -> int
+        The nodes the fill gave each part, overlaps included
+        (``proximal_fill``'s info).
+    n_nodes : int
+        The segmentation's node count (``proximal_fill_joints_min_share``
+        is a share of it).
+    stature_m : float
+        The registration's stature, metres.
+    left_axis : (3,) float64 or None
+        The subject's left (unit, world), None where unknown.
+
+    Returns
+    -------
+    skel, joints : dict
+        Copies, changed for the parts extended.
+    info : dict part name -> dict
+        Per part extended: ``hip`` / ``knee`` joint names, ``thigh_m``, ``shin_m``.
+    """
+    skel, joints = dict(skel), dict(joints)
+    info: dict[str, dict] = {}
+    if not params.proximal_fill_joints or not np.isfinite(stature_m) or stature_m <= 0:
+        return skel, joints, info
+    for part, pts in filled_points.items():
+        pts = np.asarray(pts, np.float64)
+        if filled_nodes.get(part, 0) < params.proximal_fill_joints_min_share * n_nodes:
+            continue
+        curve = skel.get(part)
+        specs = [j for j in model.joints if j.part == part]
+        prox = [j for j in specs if j.kind == "along" and j.extend_ratio is not None]
+        bend = [j for j in specs if j.kind == "bend"]
+        dist = [j for j in specs if j.kind == "from_distal"]
+        if curve is None or len(curve) < 2 or len(pts) < 3 or len(prox) != 1 or len(bend) != 1 \
+                or len(dist) != 1 or dist[0].name not in joints:
+            continue
+        f, total = float(bend[0].fraction), float(prox[0].extend_ratio) * stature_m
+        thigh, shin = f * total, (1.0 - f) * total
+        s = _cumlen(curve)
+        s_ankle = s[int(np.argmin(np.linalg.norm(curve - joints[dist[0].name], axis=1)))]
+        if s_ankle >= shin:
+            knee = _at_arc(curve, s, s_ankle - shin)
+            below = curve[s >= s_ankle - shin]
+        else:
+            j = min(int(np.searchsorted(s, 0.1 * stature_m)), len(curve) - 1)
+            tangent = curve[0] - curve[j]
+            if np.linalg.norm(tangent) <= 0:
+                continue
+            knee = curve[0] + (shin - s_ankle) * tangent / np.linalg.norm(tangent)
+            below = curve
+        far = pts[np.linalg.norm(pts - knee, axis=1) > 0.5 * thigh]
+        out = (far if len(far) else pts).mean(axis=0) - knee
+        if np.linalg.norm(out) <= 0:
+            continue
+        hip = knee + thigh * out / np.linalg.norm(out)
+        root = skel.get(model.root.name)
+        if params.proximal_fill_joints_lateral_ratio > 0 and left_axis is not None \
+                and root is not None and len(root) >= 1:
+            # the hip's offset across the body: the ratio, to the knee's side of the root's end
+            left = np.asarray(left_axis, np.float64)
+            side = 1.0 if float((knee - root[0]) @ left) >= 0 else -1.0
+            hip = hip + (side * params.proximal_fill_joints_lateral_ratio * stature_m
+                         - float((hip - root[0]) @ left)) * left
+        n = max(2, int(np.ceil(thigh / max(float(np.median(np.diff(s))), 1e-6))))
+        t = np.linspace(0.0, 1.0, n + 1)[:, None]
+        skel[part] = np.ascontiguousarray(np.vstack([hip + t * (knee - hip), below]))
+        joints[prox[0].name] = hip
+        joints[bend[0].name] = knee
+        info[part] = {"hip": prox[0].name, "knee": bend[0].name, "thigh_m": thigh, "shin_m": shin}
+    if info:
+        for spec in model.joints:
+            if spec.kind == "mean":
+                have = [joints[x] for x in spec.of if x in joints]
+                if have:
+                    joints[spec.name] = np.mean(have, axis=0)
+    return skel, joints, info
+
+
+def _at_arc(curve: np.ndarray, s: np.ndarray, at: float) -> np.ndarray:
+    """The point of ``curve`` at arc length ``at`` (cumulative lengths ``s``), interpolated."""
+    return np.array([np.interp(at, s, curve[:, k]) for k in range(3)])

@@ -331,6 +331,46 @@ class RegisterParams:
     a piece of the trunk taken for a leg (hand_on_knee s2, +2.7) is left
     alone (with the gate at 3 it loses 2.9 points)."""
 
+    proximal_fill_joints: bool = True
+    """Joints of folded limbs (after ``proximal_fill``; a departure from the
+    paper): a part the fill extended by at least
+    ``proximal_fill_joints_min_share`` of the segmentation's nodes (the thigh
+    of a crouch: its chain is the lower shin with the foot) gets its knee
+    ``(1 - 0.47) * 0.46 * stature`` up the chain from the ankle (on along the
+    chain's proximal tangent past its end) and its hip ``0.47 * 0.46 *
+    stature`` from the knee towards the filled voxels (the model's bend
+    ``fraction`` and proximal ``extend_ratio``; the registration's stature,
+    not the chain-length joint scale, which the short legs shrink); the
+    skeleton curve starts at that hip, and the pelvis (the hips' mean)
+    follows. Without it the hip is put near the chain's proximal end, 0.08-
+    0.25 m below the knee. Cached standard suite (benchmarks/rerun_register.py
+    --joints; joint median / p90 mm): other 28.0 / 184.0 -> 27.9 / 151.4,
+    all 28.0 / 124.2 -> 28.0 / 119.4 (hips' p90 210 / 189 -> 164 / 139),
+    other classes and labels unchanged; crouch s1 83 / 424 -> 76 / 112,
+    crouch s3 110 / 195 -> 88 / 151, crouch s4 212 / 394 -> 53 / 249; no
+    other case changes. Held out: other p90 199.9 -> 182.7, all 140.0 ->
+    132.4 (crouch s6 354 / 377 -> 59 / 81, the only case that changes).
+    False switches it off."""
+
+    proximal_fill_joints_min_share: float = 0.1
+    """... the share of the segmentation's nodes the fill must have given
+    the part: crouch's legs 0.13-0.16; below it (sit s1 0.028-0.037, sit s3,
+    kneel s2, arms_crossed s3, noisy hands_on_hips s3: 0.022-0.067) the
+    chain is most of the leg. At 0 the rule mends more on the held-out suite
+    (all joint p90 140.0 -> 122.5 mm: run s6, hand_on_head s7, arms_at_sides
+    s7 190 -> 48 median, sit s7, crouch s6 better, sit s6 p90 410 -> 433)
+    but on the standard suite arms_crossed s3 gets 34.5 -> 42.7 mm (contact
+    median 37.9 -> 38.0), kneel s2 p90 450 -> 517, sit s3 p90 190 -> 282
+    (sit s1's p90 448 -> 206)."""
+
+    proximal_fill_joints_lateral_ratio: float = 0.05
+    """... and that hip is then put this share of the stature across the
+    body (along the subject's left) from the root chain's proximal end, on
+    the knee's side (synth's hips: ``hip_frac / 2`` = 0.05); 0 keeps the
+    hip where the filled voxels put it, often near the middle: crouch s1
+    76 / 112 -> 83 / 128 mm, crouch s4 53 / 249 -> 86 / 256, held-out crouch
+    s6 59 / 81 -> 65 / 104, but crouch s3 (a child) 88 / 151 -> 68 / 144."""
+
     upright_weight: float = 1.0
     """Weight of the world-up term: each part with a ``rise`` prior in the body
     model adds ``upright_weight * log N(cos; mean, sigma)`` for the cosine

@@ -39,7 +39,7 @@ from capture import EigenbodyError
 from segment import ChainEnd, Segmentation
 
 from ._chains import Chain, build_chains, connection_table
-from ._joints import estimate_joints, skeleton_of
+from ._joints import estimate_joints, folded_limb_joints, skeleton_of
 from ._joints import joint_scale as joint_scale_of
 from ._labels import _spacing, fill_labels, proximal_fill
 from ._model import BodyModel, default_body_model
@@ -742,8 +742,14 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
                              body_stature_m=stature)
     labels, refine_info = refine_junction_labels(pts, labels, model, skel, joints, stature, params,
                                                  seg.node_index, _spacing(seg))
+    labels_unfilled = labels
     labels, fill_info["proximal_fill"] = proximal_fill(seg, labels, model, best.terms["parts"], skel,
                                                        stature, params)
+    filled_pts = {n: pts[(labels == ids[n]) & (labels_unfilled != labels)]
+                  for n in fill_info["proximal_fill"]}
+    skel, joints, fill_info["proximal_fill_joints"] = folded_limb_joints(
+        model, skel, joints, filled_pts, fill_info["proximal_fill"], seg.n_nodes, stature, params,
+        left_axis=sides["left"])
     missing = tuple(best.terms["missing"])
     merged = {k: v for k, v in best.terms["parts"].items() if len(v["segments"]) > 1}
     leftover = sorted(best.terms["leftover"])
@@ -784,7 +790,9 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     if fill_info["proximal_fill"]:
         msg.append("folded limbs (chain far shorter than its prior): root voxels near the chain's "
                    "proximal end relabelled: " + ", ".join(
-                       f"{k} {v}" for k, v in fill_info["proximal_fill"].items()))
+                       f"{k} {v}" for k, v in fill_info["proximal_fill"].items())
+                   + ("; hip and knee from the fill: " + ", ".join(fill_info["proximal_fill_joints"])
+                      if fill_info["proximal_fill_joints"] else ""))
     msg.append(sides["message"])
     info.update(
         seconds=time.perf_counter() - t0, seconds_enumerate=t_enum - t0, fill=fill_info,

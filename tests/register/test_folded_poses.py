@@ -101,3 +101,38 @@ def test_proximal_fill_ratio_is_checked():
     legs[0]["proximal_fill_ratio"] = -1
     with pytest.raises(EigenbodyError, match="proximal_fill_ratio must be a number > 0"):
         register.body_model_from_dict(bad, "bad")
+
+
+def test_folded_legs_get_their_hips_and_knees_from_the_fill(make_seg, human):
+    """``proximal_fill_joints``: with the thighs in the trunk's segment the legs' chains are
+    the shins, whose proximal ends (the knees) the joint rules took for the hips; from the
+    filled thighs the hips come back to the pelvis, the knees stay at the knees, and the
+    legs' skeleton curves start at the hips. (The stick figure's thin thighs give the legs
+    less than ``proximal_fill_joints_min_share`` of the nodes: the rule is run with the
+    share at 0, and the default's gate is checked at the end.)"""
+    seg, _truth, _pieces = make_seg(_crouching(human), link_m=0.25, drop=(4, 6), extra_links=_KNEES)
+    on = register.register(seg, params=register.RegisterParams(proximal_fill_joints_min_share=0.0))
+    off = register.register(seg, params=register.RegisterParams(proximal_fill_joints=False))
+    assert set(on.info["fill"]["proximal_fill_joints"]) == {"left_leg", "right_leg"}, on.message
+    assert off.info["fill"]["proximal_fill_joints"] == {}
+    assert "hip and knee from the fill" in on.message
+    assert np.array_equal(on.labels, off.labels)  # labels are the fill's, unchanged
+    for side in ("left", "right"):
+        # the side the registration named, matched to the stick figure's (x: left -, right +)
+        sgn = 1 if on.joints_world[f"{side}_ankle"][0] > 0 else -1
+        hip, knee = np.array([0.10 * sgn, 0.0, 0.45]), np.array([0.11 * sgn, 0.40, 0.47])
+        err = {name: (np.linalg.norm(on.joints_world[f"{side}_{name}"] - p),
+                      np.linalg.norm(off.joints_world[f"{side}_{name}"] - p))
+               for name, p in (("hip", hip), ("knee", knee))}
+        assert err["hip"][0] < 0.12 and err["hip"][1] > 0.25, err  # off: at the knee
+        assert err["knee"][0] < 0.10, err
+        assert np.linalg.norm(on.skeleton_world[f"{side}_leg"][0] - on.joints_world[f"{side}_hip"]) < 1e-9
+    assert np.allclose(on.joints_world["pelvis"],
+                       (on.joints_world["left_hip"] + on.joints_world["right_hip"]) / 2)
+    # the gate: these fills (45-50 of the nodes) are below the default share
+    gated = register.register(seg)
+    share = max(gated.info["fill"]["proximal_fill"].values()) / seg.n_nodes
+    assert share < register.RegisterParams().proximal_fill_joints_min_share
+    assert gated.info["fill"]["proximal_fill_joints"] == {}
+    for j, p in off.joints_world.items():
+        assert np.allclose(gated.joints_world[j], p)
