@@ -376,7 +376,9 @@ def folded_limb_joints(model: BodyModel, skel: dict[str, np.ndarray], joints: di
     ankle) up the chain, on along its proximal tangent (the last 0.1 stature)
     past its end; the proximal joint (the hip) ``f * L * stature`` from the
     knee towards the mean of the filled points farther than half that from
-    the knee (all filled points where none are), then moved across the body
+    the knee (all filled points where none are; a part where fewer than
+    ``params.proximal_fill_joints_min_reach`` of the filled points are that
+    far, a fill that only rings the knee, is left alone), then moved across the body
     (along ``left_axis``) to ``params.proximal_fill_joints_lateral_ratio *
     stature`` from the root chain's proximal end, on the knee's side (where
     ``left_axis`` is known and the ratio > 0). The skeleton curve gets the
@@ -441,6 +443,8 @@ def folded_limb_joints(model: BodyModel, skel: dict[str, np.ndarray], joints: di
             knee = curve[0] + (shin - s_ankle) * tangent / np.linalg.norm(tangent)
             below = curve
         far = pts[np.linalg.norm(pts - knee, axis=1) > 0.5 * thigh]
+        if len(far) < params.proximal_fill_joints_min_reach * len(pts):
+            continue
         out = (far if len(far) else pts).mean(axis=0) - knee
         if np.linalg.norm(out) <= 0:
             continue

@@ -352,16 +352,35 @@ class RegisterParams:
     132.4 (crouch s6 354 / 377 -> 59 / 81, the only case that changes).
     False switches it off."""
 
-    proximal_fill_joints_min_share: float = 0.1
+    proximal_fill_joints_min_share: float = 0.0
     """... the share of the segmentation's nodes the fill must have given
-    the part: crouch's legs 0.13-0.16; below it (sit s1 0.028-0.037, sit s3,
-    kneel s2, arms_crossed s3, noisy hands_on_hips s3: 0.022-0.067) the
-    chain is most of the leg. At 0 the rule mends more on the held-out suite
-    (all joint p90 140.0 -> 122.5 mm: run s6, hand_on_head s7, arms_at_sides
-    s7 190 -> 48 median, sit s7, crouch s6 better, sit s6 p90 410 -> 433)
-    but on the standard suite arms_crossed s3 gets 34.5 -> 42.7 mm (contact
-    median 37.9 -> 38.0), kneel s2 p90 450 -> 517, sit s3 p90 190 -> 282
-    (sit s1's p90 448 -> 206)."""
+    the part (crouch's legs 0.13-0.16; sit s1, sit s3, kneel s2,
+    arms_crossed s3, noisy hands_on_hips s3: 0.022-0.067). 0: no share
+    gate; ``proximal_fill_joints_min_reach`` is the gate. At 0.1 (the
+    default before the reach gate) only crouch's legs get the rule: on the
+    cached standard suite (benchmarks/rerun_register.py --joints; joint
+    median / p90 mm) noisy 36.4 / 157.1 -> 42.1 / 157.1, other p90 149.1 ->
+    151.4; held out open p90 67.5 -> 68.6, contact 149.6 -> 156.5, all
+    130.6 -> 132.4."""
+
+    proximal_fill_joints_min_reach: float = 0.15
+    """... and the share of the filled points that must lie farther than
+    half a thigh (``0.5 * 0.47 * 0.46 * stature``) from the knee, the points
+    the hip's direction is taken from: a fill that reaches up the thigh.
+    Where the fill only rings the knee (sit s3's legs 0.00 / 0.07,
+    arms_crossed s3 0.00, sit s1 0.00-0.02, held-out sit s6 0.10 and sit s7
+    0.00-0.09) its points say nothing of the thigh's direction (sit s3's
+    hips went to the shin's side: 194 / 190 -> 316 / 270 mm) and the leg
+    keeps its joints; crouch's legs 0.17-0.52, noisy hands_on_hips s3's
+    right leg 0.40, held-out run s6 0.24, arms_at_sides s7 0.28, sit s6's
+    left 0.46 pass. With the share gate at 0, against the share gate 0.1
+    alone: standard noisy median 42.1 -> 36.4 mm, other p90 151.4 ->
+    149.1, all 28.0 / 119.4 -> 27.9 / 119.1, labels unchanged (noisy
+    hands_on_hips s3 78.3 -> 27.5 median, kneel s2 p90 450 -> 517: a wrong
+    registration, whose fill is floor-level voxels); held out open p90
+    68.6 -> 67.5, contact 156.5 -> 149.6, all 132.4 -> 130.6 (run s6 p90
+    167 -> 96, arms_at_sides s7 190 / 335 -> 49 / 218, sit s6 p90 410 ->
+    365). 0 switches the gate off."""
 
     proximal_fill_joints_lateral_ratio: float = 0.05
     """... and that hip is then put this share of the stature across the

@@ -46,8 +46,10 @@ def _leg_share(reg, truth, chain):
 def test_thighs_in_the_trunk_go_to_the_shins_legs(make_seg, human):
     seg, truth, _pieces = make_seg(_crouching(human), link_m=0.25, drop=(4, 6), extra_links=_KNEES)
     assert len(seg.segments) == 6
-    on = register.register(seg)
-    off = register.register(seg, params=register.RegisterParams(proximal_fill=False))
+    # the fill alone (its joint rule, proximal_fill_joints, is tested below)
+    on = register.register(seg, params=register.RegisterParams(proximal_fill_joints=False))
+    off = register.register(seg, params=register.RegisterParams(proximal_fill=False,
+                                                                proximal_fill_joints=False))
     for reg in (on, off):
         legs = {reg.best.terms["parts"][n]["segments"][0] for n in ("left_leg", "right_leg")}
         assert legs == {4, 5}, reg.message  # the shins play the legs
@@ -129,10 +131,60 @@ def test_folded_legs_get_their_hips_and_knees_from_the_fill(make_seg, human):
         assert np.linalg.norm(on.skeleton_world[f"{side}_leg"][0] - on.joints_world[f"{side}_hip"]) < 1e-9
     assert np.allclose(on.joints_world["pelvis"],
                        (on.joints_world["left_hip"] + on.joints_world["right_hip"]) / 2)
-    # the gate: these fills (45-50 of the nodes) are below the default share
-    gated = register.register(seg)
-    share = max(gated.info["fill"]["proximal_fill"].values()) / seg.n_nodes
-    assert share < register.RegisterParams().proximal_fill_joints_min_share
+    # the defaults: no share gate, and these fills reach up the thighs (the reach gate passes)
+    assert register.RegisterParams().proximal_fill_joints_min_share == 0.0
+    dflt = register.register(seg)
+    assert set(dflt.info["fill"]["proximal_fill_joints"]) == {"left_leg", "right_leg"}
+    for j, p in on.joints_world.items():
+        assert np.allclose(dflt.joints_world[j], p)
+    # a share gate above these fills (45-50 of the nodes) leaves the joints alone
+    share = max(dflt.info["fill"]["proximal_fill"].values()) / seg.n_nodes
+    gated = register.register(seg, params=register.RegisterParams(
+        proximal_fill_joints_min_share=share + 0.01))
     assert gated.info["fill"]["proximal_fill_joints"] == {}
     for j, p in off.joints_world.items():
         assert np.allclose(gated.joints_world[j], p)
+
+
+def _folded_leg(ring: bool):
+    """A left shin chain (knee (0, 0.4, 0.5) down to the ankle, the foot forward) and the
+    points of a fill: along the thigh to a hip at (0.1, 0, 0.45), or (``ring``) only
+    around the knee, within 0.1 m (a sitting leg's fill: its thigh stays in the trunk)."""
+    rng = np.random.default_rng(0)
+    knee, ankle, toe = np.array([0.0, 0.4, 0.5]), np.array([0.0, 0.4, 0.09]), np.array([0.0, 0.55, 0.05])
+    t = np.linspace(0, 1, 30)[:, None]
+    curve = np.vstack([knee + t * (ankle - knee), ankle + t[1:] * (toe - ankle)])
+    joints = {"left_ankle": ankle, "left_hip": knee.copy(), "left_knee": knee + [0, 0, -0.1]}
+    if ring:
+        pts = knee + rng.uniform(-0.1, 0.1, (60, 3)) * [1, 1, 0.5]
+    else:
+        pts = knee + rng.uniform(0, 1, (60, 1)) * (np.array([0.1, 0.0, 0.45]) - knee)
+        pts = pts + rng.normal(0, 0.02, pts.shape)
+    return {"left_leg": curve}, joints, {"left_leg": pts}
+
+
+def test_a_fill_that_only_rings_the_knee_leaves_the_joints_alone():
+    """``proximal_fill_joints_min_reach``: sitting (sit s3), the fill covers the knee and
+    the shin's top, not the thigh; towards those points the hip went to the shin's side. A
+    fill along the thigh gets the hip near the truth; a ring round the knee is left alone
+    under the default, and at reach 0 its hip lands on the far side of the knee."""
+    from register._joints import folded_limb_joints
+
+    stature = 1.7
+    hip_truth = np.array([0.1, 0.0, 0.45])
+    for ring in (False, True):
+        skel, joints, pts = _folded_leg(ring)
+        res = {reach: folded_limb_joints(register.HUMAN, skel, joints, pts, {"left_leg": 60}, 300,
+                                         stature, register.RegisterParams(
+                                             proximal_fill_joints_min_reach=reach))
+               for reach in (register.RegisterParams().proximal_fill_joints_min_reach, 0.0)}
+        for reach, (_sk, jo, info) in res.items():
+            if ring and reach > 0:
+                assert info == {}
+                for j, p in joints.items():
+                    assert np.allclose(jo[j], p)
+            else:
+                assert set(info) == {"left_leg"}
+                assert np.linalg.norm(jo["left_knee"] - [0.0, 0.4, 0.5]) < 0.02
+                err = np.linalg.norm(jo["left_hip"] - hip_truth)
+                assert (err > 0.3) if ring else (err < 0.06), (ring, reach, jo["left_hip"])
