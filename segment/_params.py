@@ -205,6 +205,11 @@ class SegmentParams:
     thin_part_tube: float = 1.6
     """... a kept piece gives back (to the remainder) its voxels farther from its own 3-D skeleton curve than
     this multiple of their median distance (the trunk's edge and a thigh's top beside an arm; 0: off)."""
+    thin_part_join_hops: int = 0
+    """... before the size test, thin pieces of at least ``n0`` nodes are joined through the free nodes within
+    this many graph hops of two of them (an arm whose thin part breaks at the elbow and where it presses
+    into the trunk; random_subject(1) of ``arms_at_sides``: three pieces of 43-95 nodes per arm, each below
+    segment size); 0 (default): off."""
     thin_part_regrow: bool = False
     """... a piece that fails the spread test (two limbs in contact) is segmented on its own eigenmap by
     spline growing, and its chains that pass the linearity and spread tests are kept (measured: changes
@@ -451,6 +456,8 @@ class SegmentParams:
             )
         if self.strand_max_degree < 0:
             raise EigenbodyError(f"SegmentParams.strand_max_degree: expected >= 0, got {self.strand_max_degree}")
+        if self.thin_part_join_hops < 0:
+            raise EigenbodyError(f"SegmentParams.thin_part_join_hops: expected >= 0, got {self.thin_part_join_hops}")
         if self.side_join_voxels < 0 or not 0 <= self.side_join_end_fraction <= 0.5:
             raise EigenbodyError(
                 f"SegmentParams.side_join_voxels, side_join_end_fraction: expected >= 0 and in [0, 0.5], got "

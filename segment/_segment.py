@@ -460,6 +460,47 @@ def _occupancy(node_index: np.ndarray, pad: int):
     return occ, rel
 
 
+def _join_thin_pieces(W, thin, lab, nc, allowed, hops: int, min_nodes: int) -> np.ndarray:
+    """``thin`` plus the bridges between its pieces: the allowed (free, outside the buffer) nodes within
+    ``hops`` graph hops of two or more pieces of at least ``min_nodes`` nodes (a limb's thin part broken at
+    its elbow or where it presses into the trunk).
+
+    Returns
+    -------
+    (m,) int64, sorted node ids
+    """
+    sizes = np.bincount(lab, minlength=nc)
+    big = np.flatnonzero(sizes >= min_nodes)
+    if big.size < 2:
+        return thin
+    n = W.shape[0]
+    ok = np.zeros(n, bool)
+    ok[allowed] = True
+    ok[thin] = True
+    Wa = W[ok][:, ok].tocsr()
+    pos = np.full(n, -1)
+    pos[np.flatnonzero(ok)] = np.arange(int(ok.sum()))
+    # hop distance of every allowed node to each big piece (up to ``hops``), then the nodes on the shortest
+    # paths between two pieces at most 2 ``hops`` apart: a bridge one path wide, not the lens between them
+    dist = np.full((big.size, Wa.shape[0]), np.iinfo(np.int64).max // 4)
+    for j, c in enumerate(big):
+        reach = np.zeros(Wa.shape[0], bool)
+        reach[pos[thin[lab == c]]] = True
+        dist[j, reach] = 0
+        for h in range(1, hops + 1):
+            reach = reach | (Wa @ reach.astype(np.float64) > 0)
+            dist[j, reach & (dist[j] > h)] = h
+    on = np.zeros(Wa.shape[0], bool)
+    for a in range(big.size):
+        for b in range(a + 1, big.size):
+            tot = dist[a] + dist[b]
+            gap = tot.min()
+            if gap <= 2 * hops:
+                on |= tot == gap
+    bridge = np.flatnonzero(ok)[on]
+    return np.union1d(thin, bridge)
+
+
 def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: int, record: list,
                 spacing: float = 1.0, depth=None):
     """Elongated connected pieces of the free nodes' thin part: limbs fused with the trunk along their length.
@@ -483,6 +524,9 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
     if thin.size == 0:
         return []
     nc, lab = connected_components(W[thin][:, thin].tocsr())
+    if p.thin_part_join_hops > 0 and nc > 1:
+        thin = _join_thin_pieces(W, thin, lab, nc, free[~near[free]], p.thin_part_join_hops, p.n0)
+        nc, lab = connected_components(W[thin][:, thin].tocsr())
     min_size = max(p.n0, p.min_segment_fraction * n)
     out = []
     max_spread = p.thin_part_max_spread * radius_nodes * spacing
