@@ -376,12 +376,17 @@ def folded_limb_joints(model: BodyModel, skel: dict[str, np.ndarray], joints: di
     ankle) up the chain, on along its proximal tangent (the last 0.1 stature)
     past its end; the proximal joint (the hip) ``f * L * stature`` from the
     knee towards the mean of the filled points farther than half that from
-    the knee (all filled points where none are; a part where fewer than
-    ``params.proximal_fill_joints_min_reach`` of the filled points are that
-    far, a fill that only rings the knee, is left alone), then moved across the body
+    the knee (all filled points where none are), then moved across the body
     (along ``left_axis``) to ``params.proximal_fill_joints_lateral_ratio *
     stature`` from the root chain's proximal end, on the knee's side (where
-    ``left_axis`` is known and the ratio > 0). The skeleton curve gets the
+    ``left_axis`` is known and the ratio > 0). Where fewer than
+    ``params.proximal_fill_joints_min_reach`` of the filled points are that
+    far (a fill that only rings the knee: sitting, the thigh stays in the
+    root's segment), the hip is the root curve's point a thigh from the knee,
+    along the curve from its end nearest the knee, with the same lateral step
+    from that point (``params.proximal_fill_joints_root_thigh``; see
+    ``_root_thigh_hip``); where that gives none, or the field is off, the
+    part is left alone. The skeleton curve gets the
     straight thigh (hip -> knee) in front of the chain's curve from the knee
     down; ``mean`` joints (the pelvis) are recomputed.
 
@@ -410,7 +415,9 @@ def folded_limb_joints(model: BodyModel, skel: dict[str, np.ndarray], joints: di
     skel, joints : dict
         Copies, changed for the parts extended.
     info : dict part name -> dict
-        Per part extended: ``hip`` / ``knee`` joint names, ``thigh_m``, ``shin_m``.
+        Per part extended: ``hip`` / ``knee`` joint names, ``thigh_m``, ``shin_m``,
+        ``hip_from`` (``"fill"`` or ``"root_curve"``), ``chain_to_ankle_m`` (the chain's
+        arc from its proximal end to the ankle).
     """
     skel, joints = dict(skel), dict(joints)
     info: dict[str, dict] = {}
@@ -443,26 +450,35 @@ def folded_limb_joints(model: BodyModel, skel: dict[str, np.ndarray], joints: di
             knee = curve[0] + (shin - s_ankle) * tangent / np.linalg.norm(tangent)
             below = curve
         far = pts[np.linalg.norm(pts - knee, axis=1) > 0.5 * thigh]
-        if len(far) < params.proximal_fill_joints_min_reach * len(pts):
-            continue
-        out = (far if len(far) else pts).mean(axis=0) - knee
-        if np.linalg.norm(out) <= 0:
-            continue
-        hip = knee + thigh * out / np.linalg.norm(out)
         root = skel.get(model.root.name)
+        pelvis_ref = root[0] if root is not None and len(root) >= 1 else None
+        how = "fill"
+        if len(far) < params.proximal_fill_joints_min_reach * len(pts):
+            # the fill only rings the knee; sitting, the thigh is the root curve's first stretch
+            hip = _root_thigh_hip(root, knee, thigh) if params.proximal_fill_joints_root_thigh else None
+            if hip is None:
+                continue
+            pelvis_ref, how = hip, "root_curve"
+        else:
+            out = (far if len(far) else pts).mean(axis=0) - knee
+            if np.linalg.norm(out) <= 0:
+                continue
+            hip = knee + thigh * out / np.linalg.norm(out)
         if params.proximal_fill_joints_lateral_ratio > 0 and left_axis is not None \
-                and root is not None and len(root) >= 1:
+                and pelvis_ref is not None:
             # the hip's offset across the body: the ratio, to the knee's side of the root's end
+            # (or of the root curve's point at a thigh from the knee)
             left = np.asarray(left_axis, np.float64)
-            side = 1.0 if float((knee - root[0]) @ left) >= 0 else -1.0
+            side = 1.0 if float((knee - pelvis_ref) @ left) >= 0 else -1.0
             hip = hip + (side * params.proximal_fill_joints_lateral_ratio * stature_m
-                         - float((hip - root[0]) @ left)) * left
+                         - float((hip - pelvis_ref) @ left)) * left
         n = max(2, int(np.ceil(thigh / max(float(np.median(np.diff(s))), 1e-6))))
         t = np.linspace(0.0, 1.0, n + 1)[:, None]
         skel[part] = np.ascontiguousarray(np.vstack([hip + t * (knee - hip), below]))
         joints[prox[0].name] = hip
         joints[bend[0].name] = knee
-        info[part] = {"hip": prox[0].name, "knee": bend[0].name, "thigh_m": thigh, "shin_m": shin}
+        info[part] = {"hip": prox[0].name, "knee": bend[0].name, "thigh_m": thigh, "shin_m": shin,
+                      "hip_from": how, "chain_to_ankle_m": float(s_ankle)}
     if info:
         for spec in model.joints:
             if spec.kind == "mean":
@@ -470,6 +486,30 @@ def folded_limb_joints(model: BodyModel, skel: dict[str, np.ndarray], joints: di
                 if have:
                     joints[spec.name] = np.mean(have, axis=0)
     return skel, joints, info
+
+
+def _root_thigh_hip(root: np.ndarray | None, knee: np.ndarray, thigh_m: float) -> np.ndarray | None:
+    """The hip of a sitting leg on the root's skeleton curve, or None.
+
+    Where one end of ``root`` (s, 3, world metres) lies within ``thigh_m`` of
+    ``knee`` (3,), the curve from that end is taken for the thigh (the root's
+    segment holds it): the hip is the first point along it, from that end,
+    ``thigh_m`` (straight line) from the knee, interpolated; None where no
+    end is that near or the curve never gets that far from the knee.
+    """
+    if root is None or len(root) < 2:
+        return None
+    d_ends = (float(np.linalg.norm(root[0] - knee)), float(np.linalg.norm(root[-1] - knee)))
+    if min(d_ends) > thigh_m:
+        return None
+    curve = root if d_ends[0] <= d_ends[1] else root[::-1]
+    d = np.linalg.norm(curve - knee, axis=1)
+    beyond = np.flatnonzero(d >= thigh_m)
+    if not len(beyond) or beyond[0] == 0:
+        return None
+    i = int(beyond[0])
+    w = (thigh_m - d[i - 1]) / max(d[i] - d[i - 1], 1e-12)
+    return curve[i - 1] + w * (curve[i] - curve[i - 1])
 
 
 def _at_arc(curve: np.ndarray, s: np.ndarray, at: float) -> np.ndarray:

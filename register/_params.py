@@ -390,6 +390,27 @@ class RegisterParams:
     76 / 112 -> 83 / 128 mm, crouch s4 53 / 249 -> 86 / 256, held-out crouch
     s6 59 / 81 -> 65 / 104, but crouch s3 (a child) 88 / 151 -> 68 / 144."""
 
+    proximal_fill_joints_root_thigh: bool = True
+    """Sitting legs (a departure from the paper): a filled leg whose fill
+    only rings the knee (``proximal_fill_joints_min_reach``; sitting, the
+    thigh stays in the root's segment and the root's skeleton curve starts
+    at the knees) gets the knee of ``proximal_fill_joints`` and its hip on
+    the root's curve: where one end of that curve lies within a thigh
+    (``0.47 * 0.46 * stature``) of the knee, the first point along the curve
+    from that end a thigh from the knee, then put
+    ``proximal_fill_joints_lateral_ratio * stature`` across the body from
+    it, on the knee's side. Cached (benchmarks/rerun_register.py --joints;
+    joint median / p90 mm; labels and correct unchanged): standard other
+    p90 149.1 -> 138.3, all 119.1 -> 117.4 (hips' p90 164 / 139 -> 150 /
+    120, pelvis 195 -> 141), other classes unchanged; sit s1 86 / 448 -> 86
+    / 159 (hips 446 / 410 -> 158 / 160), sit s3 55 / 190 -> 35 / 62, but
+    two standing children whose chains reached the knee lose it to the
+    shin-length knee: arms_crossed s3 p90 59 -> 72, noisy hands_on_hips s3
+    median 27.5 -> 43.9. Held out: contact p90 149.6 -> 130.9, other 182.7
+    -> 145.6, all 130.6 -> 121.3 (sit s6, sit s7, hand_on_head s7,
+    arms_at_sides s7 better; no case worse). False leaves such legs their
+    joints at the chain's top."""
+
     upright_weight: float = 1.0
     """Weight of the world-up term: each part with a ``rise`` prior in the body
     model adds ``upright_weight * log N(cos; mean, sigma)`` for the cosine

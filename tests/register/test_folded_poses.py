@@ -188,3 +188,36 @@ def test_a_fill_that_only_rings_the_knee_leaves_the_joints_alone():
                 assert np.linalg.norm(jo["left_knee"] - [0.0, 0.4, 0.5]) < 0.02
                 err = np.linalg.norm(jo["left_hip"] - hip_truth)
                 assert (err > 0.3) if ring else (err < 0.06), (ring, reach, jo["left_hip"])
+
+
+def test_a_sitting_legs_hip_comes_from_the_root_curve():
+    """``proximal_fill_joints_root_thigh``: sitting (sit s1, sit s3), the fill rings the knee
+    and the thigh is the first stretch of the root's skeleton curve, which starts at the knee.
+    The hip goes a thigh (0.47 * 0.46 * stature) along that curve from the knee, then the
+    lateral step; without the field (or where no end of the root's curve is near the knee)
+    the leg keeps its joints."""
+    from register._joints import folded_limb_joints
+
+    stature, left = 1.7, np.array([1.0, 0.0, 0.0])
+    hip_truth = np.array([0.1, 0.0, 0.45])
+    skel, joints, pts = _folded_leg(ring=True)
+    t = np.linspace(0, 1, 40)[:, None]
+    sitting = np.vstack([[0.0, 0.38, 0.5] + t * ([0.0, 0.0, 0.45] - np.array([0.0, 0.38, 0.5])),
+                         [0.0, 0.0, 0.45] + t[1:] * [0.0, 0.0, 0.55]])  # knee -> pelvis -> neck
+    standing = np.array([0.0, 0.0, 0.9]) + t * [0.0, 0.0, 0.55]  # pelvis far above the knee
+    res = {}
+    for name, root in (("sitting", sitting), ("standing", standing)):
+        for on in (True, False):
+            res[name, on] = folded_limb_joints(
+                register.HUMAN, {**skel, "trunk": root}, joints, pts, {"left_leg": 60}, 300, stature,
+                register.RegisterParams(proximal_fill_joints_root_thigh=on), left_axis=left)
+    assert register.RegisterParams().proximal_fill_joints_root_thigh
+    _sk, jo, info = res["sitting", True]
+    assert info["left_leg"]["hip_from"] == "root_curve"
+    assert np.linalg.norm(jo["left_knee"] - [0.0, 0.4, 0.5]) < 0.02
+    assert np.linalg.norm(jo["left_hip"] - hip_truth) < 0.06, jo["left_hip"]
+    assert np.linalg.norm(_sk["left_leg"][0] - jo["left_hip"]) < 1e-9
+    for key in (("sitting", False), ("standing", True), ("standing", False)):
+        _sk, jo, info = res[key]
+        assert info == {}, key
+        assert np.linalg.norm(jo["left_hip"] - hip_truth) > 0.3  # at the shin's top
