@@ -440,7 +440,7 @@ def folded_limb_joints(model: BodyModel, skel: dict[str, np.ndarray], joints: di
         s = _cumlen(curve)
         s_ankle = s[int(np.argmin(np.linalg.norm(curve - joints[dist[0].name], axis=1)))]
         if s_ankle >= shin:
-            knee = _at_arc(curve, s, s_ankle - shin)
+            knee = points_at_fractions(curve, (s_ankle - shin) / s[-1])[0]
             below = curve[s >= s_ankle - shin]
         else:
             j = min(int(np.searchsorted(s, 0.1 * stature_m)), len(curve) - 1)
@@ -510,8 +510,3 @@ def _root_thigh_hip(root: np.ndarray | None, knee: np.ndarray, thigh_m: float) -
     i = int(beyond[0])
     w = (thigh_m - d[i - 1]) / max(d[i] - d[i - 1], 1e-12)
     return curve[i - 1] + w * (curve[i] - curve[i - 1])
-
-
-def _at_arc(curve: np.ndarray, s: np.ndarray, at: float) -> np.ndarray:
-    """The point of ``curve`` at arc length ``at`` (cumulative lengths ``s``), interpolated."""
-    return np.array([np.interp(at, s, curve[:, k]) for k in range(3)])
