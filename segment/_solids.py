@@ -40,6 +40,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ._chains import grown_type1_chains
 from ._params import SegmentParams
 
 
@@ -164,13 +165,7 @@ def redecide_junctions(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, sit
     n = segid.size
     tnodes = segid == trunk
     claims = []
-    for c in range(n_grown):
-        if types[c] != 1:
-            continue
-        nodes = np.flatnonzero(segid == c)
-        if nodes.size < 20:
-            continue
-        order = nodes[np.argsort(site[nodes], kind="stable")]
+    for c, order in grown_type1_chains(segid, site, types, n_grown, 20):
         if not np.any(tnodes[W[order[-max(1, order.size // 10):]].indices]):
             continue  # its attached end does not meet the trunk
         t = _limb_tube(X, depth, order, p)
