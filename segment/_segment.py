@@ -461,9 +461,10 @@ def _occupancy(node_index: np.ndarray, pad: int):
 
 
 def _join_thin_pieces(W, thin, lab, nc, allowed, hops: int, min_nodes: int) -> np.ndarray:
-    """``thin`` plus the bridges between its pieces: the allowed (free, outside the buffer) nodes within
-    ``hops`` graph hops of two or more pieces of at least ``min_nodes`` nodes (a limb's thin part broken at
-    its elbow or where it presses into the trunk).
+    """``thin`` plus the bridges between its pieces: for each two pieces of at least ``min_nodes`` nodes
+    (labels ``lab`` of the ``nc`` connected pieces of ``thin``) at most 2 ``hops`` graph hops apart, the
+    allowed (free, outside the buffer) nodes on their shortest paths (a limb's thin part broken at its elbow
+    or where it presses into the trunk).
 
     Returns
     -------
