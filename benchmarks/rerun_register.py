@@ -108,14 +108,19 @@ def segmentation_arrays(seg) -> dict[str, np.ndarray]:
 
     Every field of the record, its ``Segment`` s and its ``EndGraph`` is kept
     exactly (float64 stays float64); ``info`` is kept as JSON (register only
-    copies it).
+    copies it); ``core`` (the chains before the junction re-decision), when
+    there is one, the same way under keys ``core.seg.*``, ``core.eg.*``.
     """
     import segment
 
     out: dict[str, np.ndarray] = {}
     for f in dataclasses.fields(segment.Segmentation):
         v = getattr(seg, f.name)
-        if f.name == "segments":
+        if f.name == "core":
+            out["seg.has_core"] = np.asarray(v is not None)
+            if v is not None:
+                out.update({f"core.{k}": a for k, a in segmentation_arrays(v).items()})
+        elif f.name == "segments":
             out["seg.n_segments"] = np.asarray(len(v))
             for i, s in enumerate(v):
                 for g in dataclasses.fields(segment.Segment):
@@ -138,9 +143,12 @@ def segmentation_arrays(seg) -> dict[str, np.ndarray]:
     return out
 
 
-def segmentation_from_arrays(d) -> object:
+def segmentation_from_arrays(d, prefix: str = "") -> object:
     """The inverse of :func:`segmentation_arrays` (``d``: an open npz or a dict)."""
     import segment
+
+    if prefix:
+        d = {k[len(prefix):]: d[k] for k in d.keys() if k.startswith(prefix)}
 
     seg_hints = _hints(segment.Segment)
     segments = []
@@ -169,6 +177,9 @@ def segmentation_from_arrays(d) -> object:
             kw[f.name] = graph
         elif f.name == "info":
             kw[f.name] = json.loads(str(d["seg.info_json"]))
+        elif f.name == "core":
+            has = "seg.has_core" in d and bool(d["seg.has_core"])
+            kw[f.name] = segmentation_from_arrays(d, "core.") if has else None
         else:
             a = d[f"seg.{f.name}"]
             kw[f.name] = _scalar(a, hints[f.name]) if (a.ndim == 0 or f.name == "dropped_components") else a

@@ -79,6 +79,12 @@ def _check_input(segmentation) -> None:
         if not (0.0 <= c.probability <= 1.0):
             raise EigenbodyError(f"register: connection {c.a}-{c.b} has probability {c.probability}, "
                                  "expected [0, 1]")
+    core = getattr(segmentation, "core", None)
+    if core is not None:
+        if core.n_nodes != segmentation.n_nodes:
+            raise EigenbodyError(f"register: segmentation.core has {core.n_nodes} nodes, the segmentation "
+                                 f"{segmentation.n_nodes}; expected the same nodes")
+        _check_input(core)
 
 
 def _eid(e: ChainEnd) -> int:
@@ -658,6 +664,13 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
 
     Notes
     -----
+    A segmentation whose junctions were re-decided (``segmentation.core`` is
+    not None: segment's ``fork_chains``, ``junction_solids``) is registered
+    on ``segmentation.core``, the chains as grown: their curves, lengths and
+    thicknesses are what the body model's priors were measured on, and the
+    junction labels re-decide the voxels at each joint themselves.
+    ``info["segmentation_core"]`` is then True.
+
     Before the search, skeleton curves that leave their voxels are repaired
     and chains are cut at T-junctions (``register._split``); segment ids in
     the candidates then refer to ``info["split_segmentation"]`` (the input's
@@ -678,6 +691,11 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     _check_input(segmentation)
     seg = segmentation
     info: dict = {"model": model.name}
+    if seg.core is not None:
+        # the chains as grown: the junction re-decision (segment's O and S) is left to the junction labels
+        # below, which re-decide the same voxels with the joints (docs/register.md, "Chains as grown")
+        seg = seg.core
+        info["segmentation_core"] = True
     if not seg.ok:
         return _fail(seg, model, f"segmentation failed, nothing to register: {seg.message}", info)
     if not seg.segments:

@@ -96,7 +96,7 @@ def continue_forks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: n
                    n_grown: int, depth: np.ndarray, p: SegmentParams) -> list:
     """Continue fork chains (``find_forks``: the legs) past their attached end into their own tube.
 
-    A free node joins a fork chain when, along the chain's axis, it lies past
+    A free or trunk node (the trunk: the largest segment that was not grown) joins a fork chain when, along the chain's axis, it lies past
     ``2 R`` before the chain's end, inside its tube (radius ``R``, closed
     ``fork_cap_length`` x R past the end by a hemisphere), nearer this chain's
     axis than the other chain's (in radii), and the body there is at most
@@ -115,14 +115,20 @@ def continue_forks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: n
     X = idx.astype(np.float64)
     tubes, forks = find_forks(X, depth, segid, site, types, n_grown, p)
     out = []
-    free0 = np.flatnonzero(segid < 0)
+    # the nodes a chain may take: free ones and the trunk's (the largest segment that was not grown)
+    trunk = -1
+    if n_grown < len(types):
+        sizes = np.bincount(segid[segid >= 0], minlength=len(types))
+        trunk = n_grown + int(np.argmax(sizes[n_grown:]))
+    open_ = (segid < 0) | (segid == trunk)
+    free0 = np.flatnonzero(open_)
     for i, j, *_ in forks:
         gains = {}
         for me, other in ((i, j), (j, i)):
             t, u = tubes[me], tubes[other]
             if np.percentile(t["end_excess"], 90) > p.fork_max_end_excess:
                 continue
-            cand = free0[segid[free0] < 0]
+            cand = free0[open_[free0]]
             R = t["radius"]
             s, perp = t["along_perp"](cand)
             beyond = np.maximum(s - (t["s_end"] + p.fork_cap_length * R), 0.0)
@@ -145,7 +151,7 @@ def continue_forks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: n
             if got:
                 gains[me] = np.concatenate(got)
         for me, add in gains.items():
-            add = add[segid[add] < 0]  # not taken by the partner (it cannot be: nearer its axis), kept safe
+            add = add[open_[add]]  # not taken by the partner (it cannot be: nearer its axis), kept safe
             t = tubes[me]
             o0, a0, order = t["centre"], t["axis"], t["order"]
             sw = (X[t["win"]] - o0) @ a0
@@ -153,6 +159,7 @@ def continue_forks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: n
             if not slope > 0:
                 slope = float(np.ptp(site[order]) / max(np.ptp((X[order] - o0) @ a0), 1e-9))
             segid[add] = me
+            open_[add] = False
             site[add] = site[order].max() + slope * np.maximum((X[add] - o0) @ a0 - t["s_end"], 0.0) + 1e-9
             out.append((int(me), int(j if me == i else i), int(add.size)))
     return out

@@ -322,15 +322,17 @@ class SegmentParams:
     not a limb lying against the trunk)."""
     extend_max_length: float = 20.0
     """... at most this many end radii along the axis."""
-    fork_chains: bool = False
+    fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
-    side by side: the legs) past the crotch, where their growing stopped, through the free nodes their own
-    tube explains: the top of each thigh beside the pelvis, up to the hip joint (departure O,
-    ``segment/_fork.py``). The tube's axis and radius come from the chain's attached half; a node joins when
-    the body there is no deeper than the tube allows (deeper: the pelvis). Off by default: on exact voxels
-    the 24 open cases' trunk purity rises 0.889 -> 0.913 (mean; limbs stay >= 0.95), on the standard suite's
-    carves label accuracy 82.1 -> 82.2 % but the joint median 31.9 -> 32.9 mm (knees placed on the longer
-    leg curves: open 24.7 -> 27.3 mm)."""
+    side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes
+    their own tube explains: the top of each thigh beside the pelvis, up to the hip joint (departure O,
+    ``segment/_fork.py``). It runs on the finished chains, before ``junction_solids``; the chains as grown
+    are kept in ``Segmentation.core``. The tube's axis and radius come from the chain's attached half; a
+    node joins when the body there is no deeper than the tube allows (deeper: the pelvis). On by default
+    since register reads ``Segmentation.core`` (T): exact voxels, the 24 open cases at 2 cm, trunk purity
+    min / mean 0.726 / 0.905 -> 0.726 / 0.932, limbs >= 0.95 where they were; end to end (standard suite)
+    identical, since register fits on the chains as grown. Before T, register fitted the longer leg chains
+    and the joint median rose 27.9 -> 29.7 mm (knees, ankles: docs/register.md, "O and S end to end")."""
     fork_axis_fraction: float = 0.5
     """... the tube's axis and radius are fitted to this fraction of the chain's nodes at its attached end."""
     fork_max_radius_ratio: float = 1.15
@@ -349,16 +351,24 @@ class SegmentParams:
     fork_max_end_excess: float = 0.85
     """... a chain whose own end zone is already deeper than its tube (90th percentile of the excess above
     this, node spacings: it has reached the pelvis) is not continued."""
-    junction_solids: bool = False
+    junction_solids: bool = True
     """Re-decide the voxels near each limb chain's attached end by solids: each goes to the limb's tube or to
     the trunk, whichever it lies deeper in (synth's truth: the solid a point lies deepest in), so the legs
-    reach up beside the pelvis and the head down its neck (departure S, ``segment/_solids.py``). Off by
-    default: on exact voxels (the 24 open cases at 2 cm, at 87e424f) the trunk's mean purity rises 0.905 ->
-    0.918 (with ``fork_chains`` 0.932 -> 0.945) and the cases passing the six-chain test's purities with the
-    trunk at 0.95 2 -> 6 (9 -> 12), no limb's minimum falls (the arms' mean 0.989 -> 0.983: the shoulder's top is as thin
-    as the arm); on the standard suite's carves label accuracy 83.7 -> 83.6 %, registrations correct 63 -> 62
-    %, joint median 27.9 -> 28.5 mm (sit s3 loses its registration, kneel s3's arms take shoulder voxels,
-    a_pose s4's purer chains are fitted worse)."""
+    reach up beside the pelvis (departure S, ``segment/_solids.py``; which chains: ``junction_limbs``). It
+    runs on the finished chains after ``fork_chains``; the chains as grown are kept in
+    ``Segmentation.core``. On by default since register reads ``Segmentation.core`` (T): exact voxels, the 24
+    open cases at 2 cm, with ``fork_chains`` the trunk's mean purity 0.932 -> 0.939 and the six-chain test's
+    cases passing with the trunk at 0.95 9 -> 11 of 24 (2 with neither), the limbs unchanged; end to end
+    (standard suite) identical. Before T, register fitted the re-decided chains and lost sit s3's
+    registration and 4.7 mm of neck accuracy (docs/register.md, "O and S end to end")."""
+    junction_limbs: str = "forks"
+    """... which limb chains are re-decided: ``"forks"``, the two chains of a fork only (the legs: the pairs
+    ``fork_chains`` finds), or ``"all"`` (every grown Type 1 chain that meets the trunk: also the head and the
+    arms). ``"all"`` gives the arms the shoulder's top, which is as thin as the arm and no deeper than its
+    tube: exact voxels, 24 open cases, arms' mean purity 0.989 / 0.984 -> 0.983 / 0.978, subject 2's reach
+    up 0.95 -> 0.92, and the child carve of tests/segment/test_segment.py's small-body test 0.93 -> 0.89;
+    its head takes its neck back (the trunk's head voxels 34 -> 20 on the default T pose). Trunk mean 0.939
+    (forks) / 0.945 (all); cases passing the six-chain test at trunk 0.95: 11 / 12 of 24."""
     junction_trunk_model: str = "depth"
     """... the trunk's depth: ``"depth"``, the body's depth (distance transform) wherever the tube does not
     explain it; ``"crease"``, the distance below the plane through the crease around the limb (the trunk's
@@ -449,6 +459,10 @@ class SegmentParams:
                 f"SegmentParams.thin_part_radius_m, thin_part_buffer_m, thin_part_radius_fraction, "
                 f"thin_part_buffer_fraction: expected >= 0, got {self.thin_part_radius_m}, "
                 f"{self.thin_part_buffer_m}, {self.thin_part_radius_fraction}, {self.thin_part_buffer_fraction}"
+            )
+        if self.junction_limbs not in ("forks", "all"):
+            raise EigenbodyError(
+                f"SegmentParams.junction_limbs: expected 'forks' or 'all', got {self.junction_limbs!r}"
             )
         if self.junction_trunk_model not in ("depth", "crease"):
             raise EigenbodyError(

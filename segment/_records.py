@@ -145,6 +145,13 @@ class Segmentation:
         Node counts of the connected components that were not processed.
     info : dict
         Solver used, residuals, timings (seconds), parameters.
+    core : Segmentation or None
+        The chains as grown, before the junction re-decision moved voxels
+        between limb chains and the trunk (``SegmentParams.fork_chains``,
+        ``junction_solids``): the same nodes, embedding and segment ids, with
+        the node assignment, site values, segments (curves, lengths,
+        thicknesses) and end graph of the chains before it. None when nothing
+        was moved. Register fits its geometry on it (``register.register``).
     """
 
     ok: bool
@@ -159,6 +166,7 @@ class Segmentation:
     end_graph: EndGraph
     dropped_components: tuple[int, ...] = ()
     info: dict = field(default_factory=dict)
+    core: Segmentation | None = None
 
     @property
     def n_nodes(self) -> int:

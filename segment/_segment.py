@@ -252,9 +252,6 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         depth = _node_depth(idx)
         info["extended_chains"] = _extend_chains(idx, W, segid, site, types, n_grown, depth, p,
                                                  p.merge_end_fraction)
-    if p.fork_chains:
-        depth = _node_depth(idx) if depth is None else depth
-        info["fork_chains"] = continue_forks(idx, W, segid, site, types, n_grown, depth, p)
     n_thin = 0
     radii: list = []
     if p.thin_part_radius_m > 0 or p.thin_part_radius_fraction > 0:
@@ -302,16 +299,41 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         merged = _merge_broken_chains(W, segid, site, types, n_grown, p.merge_end_fraction, clasp_pairs)
         n_grown -= len(merged)
         info["merged_chains"] = merged
-    if p.junction_solids:
-        # each voxel near a limb's junction to the solid (limb tube or trunk) it lies deepest in (departure S)
+    # The junction re-decision (departures O and S) runs on the finished chains; what it changes is kept
+    # apart from the chains as grown (``Segmentation.core``), on which register fits its geometry.
+    core_state = None
+    if (p.fork_chains or p.junction_solids) and idx.shape[1] == 3:
+        core_state = (segid.copy(), site.copy())
         depth = _node_depth(idx) if depth is None else depth
-        info["junction_solids"] = redecide_junctions(idx, W, segid, site, types, n_grown, depth, p)
+        if p.fork_chains:
+            # the leg chains past the crotch into their own tube (departure O)
+            info["fork_chains"] = continue_forks(idx, W, segid, site, types, n_grown, depth, p)
+        if p.junction_solids:
+            # each voxel near a limb's junction to the solid (limb tube or trunk) it lies deepest in (S)
+            info["junction_solids"] = redecide_junctions(idx, W, segid, site, types, n_grown, depth, p)
     segments = tuple(
         _make_segment(i, types[i], np.flatnonzero(segid == i), site, pts, Y, p) for i in range(len(types))
     )
     for s in segments:
         site[s.nodes] = s.site_t
     end_graph = build_end_graph(segments, n, spacing, p, points_world=pts)
+    core = None
+    if core_state is not None and not np.array_equal(core_state[0], segid):
+        c_segid, c_site = core_state
+        moved = c_segid != segid
+        changed = set(np.unique(c_segid[moved]).tolist()) | set(np.unique(segid[moved]).tolist())
+        c_segments = tuple(
+            _make_segment(i, types[i], np.flatnonzero(c_segid == i), c_site, pts, Y, p) if i in changed
+            else segments[i] for i in range(len(types))
+        )
+        for s in c_segments:
+            c_site[s.nodes] = s.site_t
+        core = Segmentation(
+            ok=True, message="the chains as grown, before the junction re-decision", node_index=idx,
+            points_world=pts, embedding=Y, eigenvalues=lam, segment_id=c_segid, site_t=c_site,
+            segments=c_segments, end_graph=build_end_graph(c_segments, n, spacing, p, points_world=pts),
+            dropped_components=dropped, info=info)
+        info["junction_nodes_moved"] = int(moved.sum())
     timings["segments"] = time.perf_counter() - t3
     timings["total"] = time.perf_counter() - t0
     report("done", 1.0)
@@ -328,6 +350,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     return Segmentation(
         ok=True, message=msg, node_index=idx, points_world=pts, embedding=Y, eigenvalues=lam, segment_id=segid,
         site_t=site, segments=segments, end_graph=end_graph, dropped_components=dropped, info=info,
+        core=core,
     )
 
 

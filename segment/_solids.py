@@ -165,7 +165,14 @@ def redecide_junctions(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, sit
     n = segid.size
     tnodes = segid == trunk
     claims = []
+    only = None
+    if p.junction_limbs != "all":
+        from ._fork import find_forks
+
+        only = {c for f in find_forks(X, depth, segid, site, types, n_grown, p)[1] for c in f[:2]}
     for c, order in grown_type1_chains(segid, site, types, n_grown, 20):
+        if only is not None and c not in only:
+            continue
         if not np.any(tnodes[W[order[-max(1, order.size // 10):]].indices]):
             continue  # its attached end does not meet the trunk
         t = _limb_tube(X, depth, order, p)

@@ -50,7 +50,7 @@ def test_cache_writes_a_manifest_and_one_npz_per_case(cache):
     m = json.loads((out / "manifest.json").read_text())
     assert m["format"] == rr.FORMAT and len(m["commit"]) > 0
     assert [c["case"] for c in m["cases"]] == ["clean-t_pose-s1", "clean-hands_on_hips-s1"]
-    assert m["config"]["segment"]["fork_chains"] is False and m["given"] == {}
+    assert m["config"]["segment"]["fork_chains"] is True and m["given"] == {}
     for c in m["cases"]:
         assert c["stage"] == "done" and (out / "cases" / f"{c['case']}.npz").is_file()
 
@@ -119,3 +119,23 @@ def test_bad_variants_are_refused_naming_the_argument(cache, capsys, variant, ne
 def test_not_a_cache_is_a_clear_error(tmp_path):
     with pytest.raises(EigenbodyError, match="not a register cache"):
         rr.load_cache(tmp_path)
+
+
+def test_segmentation_with_core_round_trips():
+    # a segmentation whose junctions were re-decided carries the chains as grown (Segmentation.core)
+    import synth
+    from segment import SegmentParams, segment_nodes
+
+    origin, occ, _ = synth.voxelize_body(synth.pose_body(synth.default_subject(), "t_pose"), 0.02)
+    idx = np.argwhere(occ).astype(np.int64)
+    seg = segment_nodes(idx, origin + 0.02 * idx, SegmentParams(fork_chains=True, junction_solids=True))
+    assert seg.core is not None
+    back = rr.segmentation_from_arrays(rr.segmentation_arrays(seg))
+    assert back.core is not None and back.core.core is None
+    for x, y in ((seg, back), (seg.core, back.core)):
+        assert np.array_equal(x.segment_id, y.segment_id) and np.array_equal(x.site_t, y.site_t, equal_nan=True)
+        assert [len(s.nodes) for s in x.segments] == [len(s.nodes) for s in y.segments]
+        for s, t in zip(x.segments, y.segments, strict=True):
+            assert np.array_equal(s.curve_world, t.curve_world) and s.length_m == t.length_m
+        assert len(x.end_graph.connections) == len(y.end_graph.connections)
+    assert not np.array_equal(back.segment_id, back.core.segment_id)

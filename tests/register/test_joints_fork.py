@@ -3,6 +3,8 @@ the crotch: the joint scale counts each leg by its length to the trunk's pelvis 
 (``RegisterParams.joint_scale_level_gain``) and the knee is read off the leg from the hip on
 (``RegisterParams.bend_from_proximal_joint``)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -35,9 +37,12 @@ def test_leg_joints_do_not_move_where_the_leg_chain_reaches_the_hip(pose):
     # off (a_pose knees 10 -> 34 mm); by length to the trunk's pelvis level it stays within 0.3 %, and the knees
     # and ankles within 5-8 mm of the chains that stop at the crotch
     body, idx, pts = _voxel_body(pose)
-    off = segment_nodes(idx, pts, SegmentParams(fork_chains=False))
-    on = segment_nodes(idx, pts, SegmentParams(fork_chains=True))
+    off = segment_nodes(idx, pts, SegmentParams(fork_chains=False, junction_solids=False))
+    on = segment_nodes(idx, pts, SegmentParams(fork_chains=True, junction_solids=False))
     assert on.info.get("fork_chains"), "segment continued no leg chain: nothing to test"
+    # register the continued chains themselves: without its core (the chains as grown, which register reads
+    # by default since segment's departure T) a segmentation is registered as it is
+    on = dataclasses.replace(on, core=None)
     results = {}
     for name, params in (("new", NEW), ("old", OLD)):
         r_off, r_on = register.register(off, None, params), register.register(on, None, params)

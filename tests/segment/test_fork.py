@@ -1,4 +1,4 @@
-"""Fork chains (departure O, ``SegmentParams.fork_chains``, off by default): the legs are continued past the crotch."""
+"""Fork chains (departure O, ``SegmentParams.fork_chains``, on): the legs are continued past the crotch."""
 
 import numpy as np
 import pytest
@@ -7,8 +7,9 @@ from segment import SegmentParams
 from segment._fork import find_forks
 from segment._segment import _node_depth
 
-FORK = SegmentParams(fork_chains=True)
-NO_FORK = None  # the default: off (docs/segment.md, O: joint errors on carves)
+# O alone (S, junction_solids, re-decides the legs' junctions after it: tests/segment/test_solids.py)
+FORK = SegmentParams(fork_chains=True, junction_solids=False)
+NO_FORK = SegmentParams(fork_chains=False, junction_solids=False)
 
 
 def test_leg_chains_take_the_thigh_tops_beside_the_pelvis(shapes):
@@ -71,7 +72,7 @@ def test_open_pose_trunk_is_purer_with_forks(shapes, pose):
     # 0.932 with; six chains, one per part, the limbs still >= 0.95 (legs 0.99-1.00)
     idx, pts, lab = shapes.synth_body(pose)
     on = shapes.chains_by_label(shapes.segment_body(pose, params=FORK), lab)
-    off = shapes.chains_by_label(shapes.segment_body(pose), lab)
+    off = shapes.chains_by_label(shapes.segment_body(pose, params=NO_FORK), lab)
     assert sorted(on) == [1, 2, 3, 4, 5, 6], on
     assert all(on[part][1] >= 0.95 for part in (2, 3, 4, 5, 6)), on
     assert on[1][1] >= 0.93 > off[1][1], (on, off)

@@ -4,8 +4,9 @@ import numpy as np
 
 from segment import SegmentParams
 
-BEND = SegmentParams(bend_chains=True)
-NO_BEND = SegmentParams(bend_chains=False)
+# without the junction re-decision (O, S), which runs on the finished chains and would move the legs' tops
+BEND = SegmentParams(bend_chains=True, fork_chains=False, junction_solids=False)
+NO_BEND = SegmentParams(bend_chains=False, fork_chains=False, junction_solids=False)
 
 
 def test_leg_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
@@ -26,13 +27,15 @@ def test_leg_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
     assert bent[1] >= 0.3 * off[6][0]
     assert bent[4] <= BEND.bend_max_depth_ratio  # the thigh is no deeper than the shank's attached half
     # the depth gate (a continuation deeper than the chain: the trunk past a junction, on carves) is applied
-    shallow = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, bend_max_depth_ratio=0.9))
+    shallow = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, bend_max_depth_ratio=0.9,
+                                                                 fork_chains=False, junction_solids=False))
     assert shapes.chains_by_label(shallow, lab)[6] == off[6] and shallow.info["bend_chains"] == [[]]
     # both legs now have a thigh, so their tubes match and O pairs them as a fork
-    fork = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, fork_chains=True))
+    fork = shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=True, fork_chains=True,
+                                                              junction_solids=False))
     assert len(fork.info["fork_chains"]) == 2
-    assert shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=False, fork_chains=True)
-                               ).info["fork_chains"] == []
+    assert shapes.segment_body("run", 0.02, 3, SegmentParams(bend_chains=False, fork_chains=True,
+                                                             junction_solids=False)).info["fork_chains"] == []
 
 
 def test_straight_limbs_are_not_continued(shapes):

@@ -9,12 +9,19 @@ from segment import SegmentParams, plot_eigenspace, plot_segments_3d, segment_gr
 
 OPEN_POSES = ["t_pose", "a_pose", "star", "walk", "run", "reach_up"]  # synth.POSE_CLASS == "open"
 LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
-# The trunk keeps the top of each thigh: the leg chains stop at the crotch,
-# the junction in eigenspace, below synth's hip joints, up to which the truth
-# labels the leg. Measured trunk purity 0.89-0.98 on the open-pose cases that
-# hold (docs/segment.md, "H. Junction re-decision: tried, not kept"); the
-# issue's 0.95 is not reached for the trunk.
-TRUNK_PURITY_FLOOR = 0.87
+# The trunk keeps the top of each thigh unless the leg chains are continued past the crotch (departure O,
+# fork_chains) and the junctions re-decided by solids (S, junction_solids), both on; the six-chain test then
+# asserts the issue's 0.95 for the trunk, except where the trunk still holds the upper arms (below).
+TRUNK_PURITY = 0.95
+TRUNK_PURITY_FLOOR = 0.89  # the cases of _TRUNK_SHORT, and the other tests' bodies with a hanging arm
+# Open cases whose trunk is pure to 0.89 but not 0.95 (measured, O and S on): the swinging arms of walk and run
+# hang against the trunk and the upper arm lies in it (the trunk keeps 57-150 voxels of an arm); reach up,
+# default and subject 1: the truth's shoulder boundary lies 0.5 / 2.5 layers past the arm chains' ends (41 + 41,
+# 127 + 127 arm voxels)
+_TRUNK_SHORT = {
+    ("walk", None): 0.930, ("run", None): 0.920, ("reach_up", None): 0.949, ("walk", 1): 0.912,
+    ("reach_up", 1): 0.921, ("walk", 2): 0.909, ("run", 2): 0.909, ("walk", 3): 0.904, ("run", 3): 0.892,
+}
 
 
 def _majority_purities(seg, lab):
@@ -76,28 +83,24 @@ def test_paper_2d_example(shapes):
 # docs/segment.md, "Every open pose, four subjects", "M" and "N"). Walk for the default subject and subject 2
 # holds since departure M (extend_chains) continues the hanging arms' chains along the upper arm lying
 # against the trunk (walk, default: trunk 0.838 -> 0.876; walk, 2: 0.819 -> 0.873; run, default: 0.844 -> 0.879);
-# run, default, since departure N (side_join_voxels) also joins its arm that meets the trunk at its side
+# run, default, since departure N (side_join_voxels) also joins its arm that meets the trunk at its side;
+# walk, 1 since O and S are on (trunk 0.856 -> 0.912)
 _OPEN_FAILS = {
     ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder by two "
                    "layers, where the body's depth is what the arm's tube explains (docs/segment.md, H)",
     ("a_pose", 2): "arms 0.93 (shoulder overshoot, as t_pose)",
     ("reach_up", 2): "arms 0.946 (shoulder overshoot, as t_pose)",
-    ("walk", 1): "trunk 0.856 (0.831 before extend_thin_from_body: the pressed upper arm is now continued, "
-                 "3:0.99(399) of 518); the other arm is a thin piece 4:0.98(373) of 501 that leaves 135 arm "
-                 "voxels in the trunk, and the legs' tops (225 + 261 voxels) stay there",
     ("run", 1): "5 chains, trunk 0.726: arm 4 has no chain (hand on the hip, upper arm on the trunk: a loop; its "
                 "first mode is the 8th eigenvector, 0.74 of its energy there, <= 0.07 in the first six) and leg "
                 "6's thigh stays in the trunk (the chain holds 579 of 1405); the arm-trunk contact is 665 edges at "
                 "ratios <= 3.04 and the arm-thigh one 52 at <= 2.32, under departure G's 4: no cut opens the loop",
+    ("run", 3): "arm 4:1.00(195) is a Type 2 chain (grown from its middle, both ends attached: the hand lies "
+                "against the hip); the trunk holds 0.892 since O and S (0.841 before)",
     ("run", 2): "arm 4:0.899(328): its continuation (M) runs on past the shoulder joint into the trunk's "
                 "shoulder (33 trunk voxels; without M 4:1.00(245), trunk 0.858). From its second layer on the "
                 "tube holds trunk voxels (5 of 22, then 10 of 20) that are as thin as the arm and no deeper than "
                 "its tube (junction_solids leaves it at 0.899): the subject-2 shoulder overshoot; stopped after "
                 "that layer the trunk would be 0.868",
-    ("run", 3): "trunk 0.841 (0.769 without departure R: the leg chain stopped at the knee, 320 of 803 voxels, "
-                "is grown up the thigh to 641, bend_chains); still under 0.87: the Type 2 arm chain 4:1.00(195) "
-                "leaves 150 arm voxels in the trunk, and each leg's top (157-162 voxels) stays there "
-                "(0.878 with fork_chains, off by default)",
 }
 OPEN_CASES = [
     pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OPEN_FAILS[(pose, sub)])]
@@ -114,8 +117,9 @@ def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
     table = shapes.purity_table(seg, lab)
     assert len(seg.segments) == 6, table
     assert sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    trunk_floor = TRUNK_PURITY_FLOOR if (pose, subject) in _TRUNK_SHORT else TRUNK_PURITY
     for _, _, part, purity in table:
-        assert purity >= (0.95 if part in LIMBS else TRUNK_PURITY_FLOOR), (pose, table)
+        assert purity >= (0.95 if part in LIMBS else trunk_floor), (pose, table)
     # every limb chain is Type 1 and joined to some other chain end in the end graph
     for s in seg.segments:
         if lab[s.nodes].mean() != 1 and np.bincount(lab[s.nodes]).argmax() in LIMBS:
@@ -138,7 +142,10 @@ def test_arm_meeting_the_trunk_at_its_side_is_joined(shapes):
     seg = shapes.segment_body("run")
     part = {s.segment_id: int(np.bincount(lab[s.nodes]).argmax()) for s in seg.segments}
     side = [c for c in seg.end_graph.connections if np.isfinite(c.side_arc_m)]
-    assert len(side) == 1, side
+    # (the head's end meets the trunk's side too since O gave the trunk's bottom to the legs and its curve
+    # ends lower: side arc 0.14 m, probability 1.0; as grown, its end-cap join had 0.18)
+    assert sorted(part[c.a.segment_id] for c in side) == [2, 3], side
+    side = [c for c in side if part[c.a.segment_id] == 3]
     c = side[0]
     assert part[c.a.segment_id] == 3 and part[c.b.segment_id] == 1, (c, part)
     assert c.probability > 0.5 and c.gap_world_m < 0.04 and 0.1 < c.side_arc_m < 0.3, c

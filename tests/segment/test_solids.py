@@ -7,7 +7,9 @@ from capture import EigenbodyError
 from segment import SegmentParams
 from segment._solids import crease_plane
 
-SOLIDS = SegmentParams(junction_solids=True)
+# S alone, on every limb chain (the default re-decides the legs only, after O: junction_limbs="forks")
+SOLIDS = SegmentParams(junction_solids=True, fork_chains=False, junction_limbs="all")
+NEITHER = SegmentParams(junction_solids=False, fork_chains=False)
 
 
 def _tube_into_block(slope: float):
@@ -48,10 +50,26 @@ def test_a_tube_that_never_widens_gives_the_lowest_crease():
     assert np.all(crease == 3.0) and np.allclose(coef, [3.0, 0.0, 0.0]), (coef, crease)
 
 
-def test_off_by_default_and_a_bad_trunk_model_is_refused():
-    assert SegmentParams().junction_solids is False
+def test_on_by_default_and_bad_choices_are_refused():
+    p = SegmentParams()
+    assert p.junction_solids and p.fork_chains and p.junction_limbs == "forks"
     with pytest.raises(EigenbodyError, match="junction_trunk_model"):
         SegmentParams(junction_trunk_model="tube")
+    with pytest.raises(EigenbodyError, match="junction_limbs"):
+        SegmentParams(junction_limbs="arms")
+
+
+def test_by_default_only_the_legs_are_re_decided(shapes):
+    # T pose, default subject, O then S on the legs only: the arms and the head keep their chains as grown
+    # (with "all" the arms take the shoulder's top: 0.993 -> 0.985), the trunk 0.910 -> 0.966
+    idx, pts, lab = shapes.synth_body("t_pose")
+    seg = shapes.segment_body("t_pose")
+    legs = {s.segment_id for s in seg.segments if np.bincount(lab[s.nodes]).argmax() in (5, 6)}
+    assert {r["chain"] for r in seg.info["junction_solids"]} <= legs and seg.info["junction_solids"]
+    before, after = shapes.chains_by_label(seg.core, lab), shapes.chains_by_label(seg, lab)
+    for part in (2, 3, 4):
+        assert after[part] == before[part], (part, before, after)
+    assert after[1][1] >= before[1][1] + 0.05 and min(after[5][1], after[6][1]) >= 0.99, (before, after)
 
 
 def test_the_head_takes_its_neck_back_from_the_trunk(shapes):
@@ -61,7 +79,7 @@ def test_the_head_takes_its_neck_back_from_the_trunk(shapes):
     # than the tube closed at the chain's end), the arms 6 each (0.993 -> 0.985: the shoulder's top is as thin
     # as the arm)
     idx, pts, lab = shapes.synth_body("t_pose")
-    base = shapes.segment_body("t_pose")
+    base = shapes.segment_body("t_pose", params=NEITHER)
     seg = shapes.segment_body("t_pose", params=SOLIDS)
     assert "junction_solids" not in base.info
     rec = {np.bincount(lab[seg.segments[r["chain"]].nodes]).argmax(): r for r in seg.info["junction_solids"]}
@@ -86,6 +104,6 @@ def test_a_chain_already_in_the_trunk_is_left_as_it_is(shapes):
     seg = shapes.segment_body("t_pose", 0.02, 2, params=SOLIDS)
     legs = [s.segment_id for s in seg.segments if np.bincount(lab[s.nodes]).argmax() in (5, 6)]
     assert len(legs) == 2 and not any(r["chain"] in legs for r in seg.info["junction_solids"]), seg.info
-    ungated = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(junction_solids=True,
-                                                                          junction_max_end_excess=10.0))
+    ungated = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(
+        junction_solids=True, fork_chains=False, junction_limbs="all", junction_max_end_excess=10.0))
     assert min(shapes.chains_by_label(ungated, lab)[p][1] for p in (5, 6)) < 0.95
