@@ -14,11 +14,11 @@ pruned voxels, the segmentation record, the truth labels and joints of the
 carved voxels, the truth as JSON) and ``manifest.json`` (the commit and the
 working tree's changed files, the suite and its cases, the stage parameters
 given and in effect, and each case's scores at cache time). Stage options are
-those of ``eigenbody eval`` (``--segment.fork-chains``, ``--carve.voxel-size-m
+those of ``eigenbody eval`` (``--no-segment.extend-chains``, ``--carve.voxel-size-m
 0.03``, ``--config FILE``)::
 
     python benchmarks/rerun_register.py cache --suite standard --out /tmp/cache-std --workers 2
-    python benchmarks/rerun_register.py cache --suite standard --out /tmp/cache-fork --segment.fork-chains
+    python benchmarks/rerun_register.py cache --suite standard --out /tmp/cache-noext --no-segment.extend-chains
 
 ``run`` re-runs ``register.register`` -> ``pipeline.labels_of_grid`` ->
 ``scoring.score`` on every cached case for each variant and prints the
@@ -32,16 +32,16 @@ the options the cache was made with (the dataclass defaults unless a
 ``NAME:field=value,field=value`` (``RegisterParams`` fields, ``-`` or ``_``;
 values as on the command line)::
 
-    python benchmarks/rerun_register.py run /tmp/cache-fork \
+    python benchmarks/rerun_register.py run /tmp/cache-noext \
         rules:joint_scale_level_gain=1.043,bend_from_proximal_joint=true \
         [--cases 'clean-sit-*'] [--out DIR]
 
 ``--also CACHE`` (repeatable) runs base and every variant on further caches of
-the same cases, in columns ``CACHE:variant`` (fork off and on in one table, the
+the same cases, in columns ``CACHE:variant`` (a segment departure off and on in one table, the
 changes listed against the first cache's base); ``--joints`` adds a per-joint
 median / p90 table::
 
-    python benchmarks/rerun_register.py run /tmp/cache-std --also /tmp/cache-fork \
+    python benchmarks/rerun_register.py run /tmp/cache-std --also /tmp/cache-noext \
         bend:bend_from_proximal_joint=true --joints
 
 On a cache made with the default parameters, ``base`` gives the figures of
@@ -732,7 +732,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--min-change", type=float, default=0.01,
                    help="list cases whose strict label accuracy moves by more than this (default 0.01)")
     r.add_argument("--also", action="append", default=[], metavar="CACHE",
-                   help="another cache of the same cases (e.g. made with --segment.fork-chains): base and "
+                   help="another cache of the same cases (e.g. made with --no-segment.extend-chains): base and "
                         "every variant run on it too, in columns CACHE:variant (repeatable)")
     r.add_argument("--joints", action="store_true", help="also print the per-joint table")
     r.add_argument("--out", default=None, help="also write cases.csv, by_class.csv, report.txt here")
