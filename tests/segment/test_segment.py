@@ -94,8 +94,9 @@ _OPEN_FAILS = {
                 "first mode is the 8th eigenvector, 0.74 of its energy there, <= 0.07 in the first six) and leg "
                 "6's thigh stays in the trunk (the chain holds 579 of 1405); the arm-trunk contact is 665 edges at "
                 "ratios <= 3.04 and the arm-thigh one 52 at <= 2.32, under departure G's 4: no cut opens the loop",
-    ("run", 3): "arm 4:1.00(195) is a Type 2 chain (grown from its middle, both ends attached: the hand lies "
-                "against the hip); the trunk holds 0.892 since O and S (0.841 before)",
+    ("run", 3): "arm 4:1.00(195) of 345 is a Type 2 chain (both ends meet the trunk's segment): the hand "
+                "touches the thigh (40 voxel edges at 0.64-0.68 m) and its 150 voxels stay in the trunk, which the "
+                "chain's lower end meets; the trunk holds 0.892 since O and S (0.841 before)",
     ("run", 2): "arm 4:0.899(328): its continuation (M) runs on past the shoulder joint into the trunk's "
                 "shoulder (33 trunk voxels; without M 4:1.00(245), trunk 0.858). From its second layer on the "
                 "tube holds trunk voxels (5 of 22, then 10 of 20) that are as thin as the arm and no deeper than "
