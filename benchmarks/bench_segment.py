@@ -319,6 +319,7 @@ def bench_bodies(poses, repeats: int, voxel_size_m: float = 0.02):
 PAPER_AS_WRITTEN = dict(  # the departures switched off (docs/segment.md)
     grow_on_graph=False, end_error_relative_threshold=0.0, end_trim_fraction=1e9, max_chain_spread=np.inf,
     min_segment_fraction=0.0, remainder_segments=False, start_norm_fraction=0.0, max_segments=12,
+    fork_chains=False, junction_solids=False,
 )
 VARIANTS = {
     "paper": PAPER_AS_WRITTEN,
