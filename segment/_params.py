@@ -354,21 +354,32 @@ class SegmentParams:
     junction_solids: bool = True
     """Re-decide the voxels near each limb chain's attached end by solids: each goes to the limb's tube or to
     the trunk, whichever it lies deeper in (synth's truth: the solid a point lies deepest in), so the legs
-    reach up beside the pelvis (departure S, ``segment/_solids.py``; which chains: ``junction_limbs``). It
+    reach up beside the pelvis and the head down its neck (departure S, ``segment/_solids.py``; which chains:
+    ``junction_limbs``). It
     runs on the finished chains after ``fork_chains``; the chains as grown are kept in
     ``Segmentation.core``. On by default since register reads ``Segmentation.core`` (T): exact voxels, the 24
-    open cases at 2 cm, with ``fork_chains`` the trunk's mean purity 0.932 -> 0.939 and the six-chain test's
-    cases passing with the trunk at 0.95 9 -> 11 of 24 (2 with neither), the limbs unchanged; end to end
+    open cases at 2 cm, with ``fork_chains`` the trunk's mean purity 0.932 -> 0.941 and the six-chain test's
+    cases passing with the trunk at 0.95 9 -> 12 of 24 (2 with neither), the arms' purity unchanged; end to end
     (standard suite) identical. Before T, register fitted the re-decided chains and lost sit s3's
     registration and 4.7 mm of neck accuracy (docs/register.md, "O and S end to end")."""
-    junction_limbs: str = "forks"
+    junction_limbs: str = "necks"
     """... which limb chains are re-decided: ``"forks"``, the two chains of a fork only (the legs: the pairs
-    ``fork_chains`` finds), or ``"all"`` (every grown Type 1 chain that meets the trunk: also the head and the
-    arms). ``"all"`` gives the arms the shoulder's top, which is as thin as the arm and no deeper than its
+    ``fork_chains`` finds); ``"necks"``, those and every other chain the body widens around at its attached
+    end (in at least ``junction_neck_min_fraction`` of ``junction_sectors`` azimuth sectors within
+    ``junction_neck_reach`` radii past the end: a neck meets the shoulders and the chest all round, an arm's
+    tube runs on into the shoulder's top on one side); or ``"all"`` (every grown Type 1 chain that meets the
+    trunk). ``"all"`` gives the arms the shoulder's top, which is as thin as the arm and no deeper than its
     tube: exact voxels, 24 open cases, arms' mean purity 0.989 / 0.984 -> 0.983 / 0.978, subject 2's reach
-    up 0.95 -> 0.92, and the child carve of tests/segment/test_segment.py's small-body test 0.93 -> 0.89;
-    its head takes its neck back (the trunk's head voxels 34 -> 20 on the default T pose). Trunk mean 0.939
-    (forks) / 0.945 (all); cases passing the six-chain test at trunk 0.95: 11 / 12 of 24."""
+    up 0.95 -> 0.92, the child carve of tests/segment/test_segment.py's small-body test 0.93 -> 0.89. The
+    widening fraction at 1.5 radii: heads 0.67-1.00 (0.50 on subject 1's reach up), arms 0.17-0.42 but for
+    three cases (0.50-1.00, 1-15 voxels re-decided); the head's re-decided voxels are all head (190 of 191
+    over the 24 cases), the arms' 72 % arm. Trunk mean 0.939 / 0.941 / 0.945 (forks / necks / all), cases
+    passing the six-chain test at trunk 0.95 11 / 12 / 12 of 24, the arms' mean unchanged with "necks"."""
+    junction_neck_reach: float = 1.5
+    """... with ``junction_limbs="necks"``: the sectors around a non-fork chain's axis are tested for the body
+    widening within this many of its radii past the chain's end (``crease_plane``'s ``reach``)."""
+    junction_neck_min_fraction: float = 0.6
+    """... and the chain is re-decided when at least this fraction of them widen."""
     junction_trunk_model: str = "depth"
     """... the trunk's depth: ``"depth"``, the body's depth (distance transform) wherever the tube does not
     explain it; ``"crease"``, the distance below the plane through the crease around the limb (the trunk's
@@ -460,9 +471,14 @@ class SegmentParams:
                 f"thin_part_buffer_fraction: expected >= 0, got {self.thin_part_radius_m}, "
                 f"{self.thin_part_buffer_m}, {self.thin_part_radius_fraction}, {self.thin_part_buffer_fraction}"
             )
-        if self.junction_limbs not in ("forks", "all"):
+        if self.junction_limbs not in ("forks", "necks", "all"):
             raise EigenbodyError(
-                f"SegmentParams.junction_limbs: expected 'forks' or 'all', got {self.junction_limbs!r}"
+                f"SegmentParams.junction_limbs: expected 'forks', 'necks' or 'all', got {self.junction_limbs!r}"
+            )
+        if not (self.junction_neck_reach > 0 and 0 <= self.junction_neck_min_fraction <= 1):
+            raise EigenbodyError(
+                f"SegmentParams.junction_neck_reach, junction_neck_min_fraction: expected > 0 and in [0, 1], got "
+                f"{self.junction_neck_reach}, {self.junction_neck_min_fraction}"
             )
         if self.junction_trunk_model not in ("depth", "crease"):
             raise EigenbodyError(

@@ -171,7 +171,7 @@ def redecide_junctions(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, sit
 
         only = {c for f in find_forks(X, depth, segid, site, types, n_grown, p)[1] for c in f[:2]}
     for c, order in grown_type1_chains(segid, site, types, n_grown, 20):
-        if only is not None and c not in only:
+        if only is not None and c not in only and p.junction_limbs == "forks":
             continue
         if not np.any(tnodes[W[order[-max(1, order.size // 10):]].indices]):
             continue  # its attached end does not meet the trunk
@@ -187,6 +187,12 @@ def redecide_junctions(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, sit
         cand = np.flatnonzero(tnodes | (segid == c))
         cand = cand[np.linalg.norm(X[cand] - t["end_point"], axis=1) <= p.junction_zone * R]
         s, q1, q2, perp = _frame(X, t, cand)
+        if only is not None and c not in only:
+            # "necks": a chain that is not a fork's only where the body widens all round its end
+            reach = p.junction_neck_reach
+            _, crease = crease_plane(s, q1, q2, perp, R, p.junction_sectors, p.junction_widen, reach)
+            if np.mean(crease < np.ceil(reach * R)) < p.junction_neck_min_fraction:
+                continue
         L = R - np.sqrt(perp ** 2 + np.maximum(s, 0.0) ** 2)
         if p.junction_trunk_model == "crease":
             coef, _ = crease_plane(s, q1, q2, perp, R, p.junction_sectors, p.junction_widen, p.junction_reach)

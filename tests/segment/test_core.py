@@ -24,7 +24,7 @@ def test_core_is_the_segmentation_without_the_re_decision(shapes):
         assert a.length_m == b.length_m and np.array_equal(a.thickness_m, b.thickness_m)
     assert [(c.a, c.b, c.probability) for c in core.end_graph.connections] == \
         [(c.a, c.b, c.probability) for c in plain.end_graph.connections]
-    # the re-decision moved voxels (the thigh tops to the legs: 230 nodes), and the
+    # the re-decision moved voxels (the thigh tops to the legs, the neck to the head: 244 nodes), and the
     # segments it touched were fitted again on their new nodes
     moved = seg.segment_id != core.segment_id
     assert seg.info["junction_nodes_moved"] == int(moved.sum()) > 100
@@ -33,7 +33,7 @@ def test_core_is_the_segmentation_without_the_re_decision(shapes):
         for sg in s.segments:
             c = np.bincount(lab[sg.nodes], minlength=7)
             pure.setdefault(int(np.argmax(c)), []).append(c.max() / c.sum())
-    assert pure[1][1] > pure[1][0] + 0.04, pure  # trunk 0.910 -> 0.966
+    assert pure[1][1] > pure[1][0] + 0.04, pure  # trunk 0.910 -> 0.970
     assert all(after >= 0.95 for part, (_, after) in pure.items() if part != 1), pure
     touched = set(np.unique(seg.segment_id[moved])) | set(np.unique(core.segment_id[moved]))
     for a, b in zip(core.segments, seg.segments, strict=True):

@@ -16,11 +16,11 @@ TRUNK_PURITY = 0.95
 TRUNK_PURITY_FLOOR = 0.89  # the cases of _TRUNK_SHORT, and the other tests' bodies with a hanging arm
 # Open cases whose trunk is pure to 0.89 but not 0.95 (measured, O and S on): the swinging arms of walk and run
 # hang against the trunk and the upper arm lies in it (the trunk keeps 57-150 voxels of an arm); reach up,
-# default and subject 1: the truth's shoulder boundary lies 0.5 / 2.5 layers past the arm chains' ends (41 + 41,
-# 127 + 127 arm voxels)
+# subject 1: the truth's shoulder boundary lies 2.5 layers past the arm chains' ends (127 + 127 arm voxels; the
+# default subject's 0.5 layers leave 41 + 41, and its trunk holds 0.950)
 _TRUNK_SHORT = {
-    ("walk", None): 0.930, ("run", None): 0.920, ("reach_up", None): 0.949, ("walk", 1): 0.912,
-    ("reach_up", 1): 0.921, ("walk", 2): 0.909, ("run", 2): 0.909, ("walk", 3): 0.904, ("run", 3): 0.892,
+    ("walk", None): 0.930, ("run", None): 0.922, ("walk", 1): 0.913, ("reach_up", 1): 0.921,
+    ("walk", 2): 0.910, ("run", 2): 0.912, ("walk", 3): 0.904, ("run", 3): 0.892,
 }
 
 

@@ -52,24 +52,32 @@ def test_a_tube_that_never_widens_gives_the_lowest_crease():
 
 def test_on_by_default_and_bad_choices_are_refused():
     p = SegmentParams()
-    assert p.junction_solids and p.fork_chains and p.junction_limbs == "forks"
+    assert p.junction_solids and p.fork_chains and p.junction_limbs == "necks"
     with pytest.raises(EigenbodyError, match="junction_trunk_model"):
         SegmentParams(junction_trunk_model="tube")
     with pytest.raises(EigenbodyError, match="junction_limbs"):
         SegmentParams(junction_limbs="arms")
+    with pytest.raises(EigenbodyError, match="junction_neck"):
+        SegmentParams(junction_neck_min_fraction=1.5)
 
 
-def test_by_default_only_the_legs_are_re_decided(shapes):
-    # T pose, default subject, O then S on the legs only: the arms and the head keep their chains as grown
-    # (with "all" the arms take the shoulder's top: 0.993 -> 0.985), the trunk 0.910 -> 0.966
+def test_by_default_the_legs_and_the_neck_are_re_decided_not_the_arms(shapes):
+    # T pose, default subject, O then S on the fork (the legs) and on chains the body widens around (the head:
+    # 8 of 12 sectors within 1.5 radii; the arms 4 of 12, the shoulder's top runs on): the arms keep their
+    # chains as grown (with "all" they take the shoulder's top: 0.993 -> 0.985), the head takes 14 neck voxels
+    # at purity 1.00, the trunk 0.910 -> 0.970
     idx, pts, lab = shapes.synth_body("t_pose")
     seg = shapes.segment_body("t_pose")
-    legs = {s.segment_id for s in seg.segments if np.bincount(lab[s.nodes]).argmax() in (5, 6)}
-    assert {r["chain"] for r in seg.info["junction_solids"]} <= legs and seg.info["junction_solids"]
+    part = {s.segment_id: int(np.bincount(lab[s.nodes]).argmax()) for s in seg.core.segments}
+    assert sorted(part[r["chain"]] for r in seg.info["junction_solids"]) == [2, 5, 6], seg.info["junction_solids"]
     before, after = shapes.chains_by_label(seg.core, lab), shapes.chains_by_label(seg, lab)
-    for part in (2, 3, 4):
-        assert after[part] == before[part], (part, before, after)
+    for arm in (3, 4):
+        assert after[arm] == before[arm], (arm, before, after)
+    assert after[2][0] >= before[2][0] + 10 and after[2][1] == 1.0, (before, after)
     assert after[1][1] >= before[1][1] + 0.05 and min(after[5][1], after[6][1]) >= 0.99, (before, after)
+    # forks only: the head as grown too
+    forks = shapes.chains_by_label(shapes.segment_body("t_pose", params=SegmentParams(junction_limbs="forks")), lab)
+    assert forks[2] == before[2] and forks[1][1] < after[1][1], (forks, after)
 
 
 def test_the_head_takes_its_neck_back_from_the_trunk(shapes):
