@@ -210,6 +210,42 @@ class SegmentParams:
     this many graph hops of two of them (an arm whose thin part breaks at the elbow and where it presses
     into the trunk; random_subject(1) of ``arms_at_sides``: three pieces of 43-95 nodes per arm, each below
     segment size); 0 (default): off."""
+    thin_part_fill_fraction: float = 0.7
+    """... collinear thin pieces are joined into one tube and filled (an arm pressed into the trunk along its
+    length, thin only in pieces): before the size test, the thin pieces of at least ``n0`` nodes that lie
+    along one straight tube (``thin_part_fill_gap``, ``thin_part_fill_cos``, their union's linearity at least
+    ``thin_part_linearity``) are joined, with the free nodes outside the buffer that lie near their common
+    skeleton curve (``thin_part_fill_tube``) and are thin at this fraction of the body's largest inscribed
+    radius (the trunk's ball, as ``extend_max_thin_fraction``: it covers the trunk beside the arm, not the
+    arm's layer pressed into it); the result then faces F's size, linearity and spread tests as any piece.
+    0: off. Default 0.7: random_subject(1)'s hanging arms (``arms_at_sides``, exact voxels at 2 cm; thin at
+    0.55 of the inscribed radius in pieces of 95 + 93 nodes, below segment size, each) become one segment
+    each, 0.97(227) with 220 of the arm's 396 voxels (off: no arm segment; 0.6: 0.95(189), 179 voxels;
+    0.65: 0.98(196); 0.75: 0.99(205); 0.8: 0.96(239)); of the other 79 synth cases (20 poses x 4 subjects)
+    only hand_on_knee (default subject) changes, arm 4 1.00(185) -> 0.96(285) (185 -> 274 of its 413
+    voxels); the 24 open cases are identical; on the standard suite (86 carves) every segmentation is
+    identical (the crease is filled; see ``thin_part_fill_max_added``) (docs/segment.md, F, "collinear
+    pieces")."""
+    thin_part_fill_gap: float = 2.0
+    """... two pieces are grouped when their nearest voxels are at most this multiple of the thin-part radius
+    apart (1.0-3.0: the same arms)."""
+    thin_part_fill_cos: float = 0.9
+    """... and when every piece's principal axis lies along the group's (|cos| >= this; the upper-arm piece:
+    0.92, the hand's piece beside the thigh: 0.52; 0.8: the same arms, 0.95: no group)."""
+    thin_part_fill_tube: float = 1.75
+    """... the filled tube's radius: this multiple of the pieces' median distance to their common curve
+    (1.5: arms 0.98(219); 2.0: 0.97(227))."""
+    thin_part_fill_max_added: float = 0.7
+    """... a group is filled only when the fill adds at most this multiple of the pieces' own nodes (a pressed
+    limb is thin along most of its tube). Measured fills: arms_at_sides s1 0.44-0.49, hand_on_knee 0.08; on
+    the standard suite's carves crouch s4 0.43, hands_clasped s1 0.18 (neither changes a result) and sit s1
+    0.98 (pieces of 95 + 42 nodes filled with 134 of the crease-filled trunk side: an impure piece
+    3:0.62(238), its registration no longer correct, label accuracy 0.739 -> 0.466)."""
+    thin_part_fill_end_depth: float = 1.5
+    """... a kept piece holding filled nodes gives back its end slabs (one node spacing of arc length along
+    its curve) with no node at least this deep (node spacings; a strip of surface, not a tube: the hip's
+    skin where the hanging arm's elbow passes inside the hip's outline). 0: no trim (arms 0.89(251), 27
+    trunk voxels from the elbow down); 1.2: 0.93(242); 2.0: as 1.5."""
     thin_part_regrow: bool = False
     """... a piece that fails the spread test (two limbs in contact) is segmented on its own eigenmap by
     spline growing, and its chains that pass the linearity and spread tests are kept (measured: changes
@@ -456,6 +492,15 @@ class SegmentParams:
             )
         if self.strand_max_degree < 0:
             raise EigenbodyError(f"SegmentParams.strand_max_degree: expected >= 0, got {self.strand_max_degree}")
+        if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,
+               self.thin_part_fill_end_depth, self.thin_part_fill_max_added) < 0 or not 0 <= self.thin_part_fill_cos <= 1:
+            raise EigenbodyError(
+                f"SegmentParams.thin_part_fill_fraction, thin_part_fill_gap, thin_part_fill_tube, "
+                f"thin_part_fill_end_depth, thin_part_fill_max_added: expected >= 0, thin_part_fill_cos in "
+                f"[0, 1]; got {self.thin_part_fill_fraction}, {self.thin_part_fill_gap}, "
+                f"{self.thin_part_fill_tube}, {self.thin_part_fill_end_depth}, {self.thin_part_fill_max_added}, "
+                f"{self.thin_part_fill_cos}"
+            )
         if self.thin_part_join_hops < 0:
             raise EigenbodyError(f"SegmentParams.thin_part_join_hops: expected >= 0, got {self.thin_part_join_hops}")
         if self.side_join_voxels < 0 or not 0 <= self.side_join_end_fraction <= 0.5:

@@ -502,6 +502,112 @@ def _join_thin_pieces(W, thin, lab, nc, allowed, hops: int, min_nodes: int) -> n
     return np.union1d(thin, bridge)
 
 
+def _fill_collinear_pieces(idx, pts, Y, W, thin, lab, nc, allowed, depth, radius_nodes, p: SegmentParams,
+                           record: list) -> np.ndarray:
+    """``thin`` plus the filled tubes of collinear thin pieces (an arm pressed into the trunk, thin in pieces).
+
+    Thin pieces of at least ``n0`` nodes are grouped while two of them lie within ``thin_part_fill_gap`` x
+    the radius of each other and the group's 3-D points keep a first principal variance fraction of at
+    least ``thin_part_linearity`` (pieces of one straight tube). Each group of two or more pieces is given
+    a skeleton curve (a smoothing spline of its points against their projection on the group's axis), and
+    the allowed nodes (free, outside the buffer) that are thin at ``thin_part_fill_fraction`` x the body's
+    largest inscribed radius and lie within ``thin_part_fill_tube`` x the pieces' median distance of that
+    curve, inside its span, are added (the limb's layer pressed into the trunk, covered by the trunk's
+    balls at the split's radius but not by larger ones near the limb's axis), unless they are more than
+    ``thin_part_fill_max_added`` x the pieces' own nodes. Appends one record per group.
+
+    Returns
+    -------
+    thin : (m,) int64
+        Sorted node ids, ``thin`` with the added nodes.
+    added : (k,) int64
+        The added nodes.
+    """
+    sizes = np.bincount(lab, minlength=nc)
+    big = np.flatnonzero(sizes >= p.n0)
+    if big.size < 2:
+        return thin, np.zeros(0, np.int64)
+    X = idx.astype(np.float64)
+    pieces = [thin[lab == c] for c in big]
+
+    def axis(nodes):
+        x = X[nodes]
+        _, s, vt = np.linalg.svd(x - x.mean(axis=0), full_matrices=False)
+        return vt[0], float(s[0] ** 2 / max(float(np.sum(s ** 2)), 1e-12))
+
+    axes = [axis(q)[0] for q in pieces]
+
+    # pairs by their smallest point distance, nearest first
+    gap = p.thin_part_fill_gap * radius_nodes
+    pairs = []
+    for a in range(len(pieces)):
+        for b in range(a + 1, len(pieces)):
+            d, _ = _nearest(X[pieces[a]], X[pieces[b]])
+            if d.min() <= gap:
+                pairs.append((float(d.min()), a, b))
+    group = list(range(len(pieces)))
+    members = {i: [i] for i in group}
+    for _, a, b in sorted(pairs):
+        ga, gb = group[a], group[b]
+        if ga == gb:
+            continue
+        both = members[ga] + members[gb]
+        u, lin = axis(np.concatenate([pieces[i] for i in both]))
+        # one straight tube: the union is elongated and every piece runs along its axis
+        if lin < p.thin_part_linearity or min(abs(float(axes[i] @ u)) for i in both) < p.thin_part_fill_cos:
+            continue
+        for i in members[gb]:
+            group[i] = ga
+        members[ga] = both
+        del members[gb]
+    thin_fill = None
+    add = []
+    for mem in members.values():
+        if len(mem) < 2:
+            continue
+        nodes = np.concatenate([pieces[i] for i in mem])
+        x = X[nodes]
+        c0 = x.mean(axis=0)
+        u = np.linalg.svd(x - c0, full_matrices=False)[2][0]
+        site = np.full(idx.shape[0], np.nan)
+        site[nodes] = (x - c0) @ u
+        sg = _make_segment(0, 1, nodes, site, pts, Y, p)
+        dn, _ = _nearest(pts[nodes], sg.curve_world)
+        rho = p.thin_part_fill_tube * float(np.median(dn))
+        if thin_fill is None:
+            thin_fill = local_thin_mask(idx, p.thin_part_fill_fraction * float(depth.max()), depth)
+        cand = np.flatnonzero(allowed & thin_fill)
+        dc, jc = _nearest(pts[cand], sg.curve_world)
+        inside = (dc <= rho) & (jc > 0) & (jc < sg.curve_world.shape[0] - 1)
+        new = np.setdiff1d(cand[inside], nodes)
+        # a pressed limb is thin along most of its tube: a fill larger than that builds the tube out of the
+        # trunk's surface (a carve's crease-filled side)
+        ok = new.size <= p.thin_part_fill_max_added * nodes.size
+        if ok:
+            add.append(new)
+        record.append({"pieces": [int(pieces[i].size) for i in mem], "added": int(new.size),
+                       "tube_m": rho, "filled": bool(ok)})
+    if not add:
+        return thin, np.zeros(0, np.int64)
+    add = np.concatenate(add)
+    return np.union1d(thin, add), add
+
+
+def _inside_span(nodes, pts, curve, depth, min_depth: float, spacing: float) -> np.ndarray:
+    """Mask of ``nodes`` between the first and the last slab (one node spacing of arc length along ``curve``)
+    whose deepest node has a body depth of at least ``min_depth``: the end slabs without an inside (a strip
+    of surface) are left out."""
+    _, j = _nearest(pts[nodes], curve)
+    arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))] / spacing
+    b = np.floor(arc[j]).astype(np.int64)
+    deep = np.zeros(b.max() + 1, bool)
+    np.logical_or.at(deep, b, depth[nodes] >= min_depth)
+    ok = np.flatnonzero(deep)
+    if ok.size == 0:
+        return np.zeros(nodes.size, bool)
+    return (b >= ok[0]) & (b <= ok[-1])
+
+
 def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer_hops: int, record: list,
                 spacing: float = 1.0, depth=None):
     """Elongated connected pieces of the free nodes' thin part: limbs fused with the trunk along their length.
@@ -527,6 +633,16 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
     nc, lab = connected_components(W[thin][:, thin].tocsr())
     if p.thin_part_join_hops > 0 and nc > 1:
         thin = _join_thin_pieces(W, thin, lab, nc, free[~near[free]], p.thin_part_join_hops, p.n0)
+        nc, lab = connected_components(W[thin][:, thin].tocsr())
+    filled = np.zeros(0, np.int64)
+    if p.thin_part_fill_fraction > 0 and nc > 1:
+        allowed = np.zeros(n, bool)
+        allowed[free[~near[free]]] = True
+        fill_rec: list = []
+        thin, filled = _fill_collinear_pieces(idx, pts, Y, W, thin, lab, nc, allowed, depth, radius_nodes, p,
+                                              fill_rec)
+        if fill_rec:
+            record.append({"fill": fill_rec, "radius_m": float(radius_nodes * spacing)})
         nc, lab = connected_components(W[thin][:, thin].tocsr())
     min_size = max(p.n0, p.min_segment_fraction * n)
     out = []
@@ -568,6 +684,12 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
             # the largest connected piece of what is kept
             nc2, lab2 = connected_components(W[nodes][:, nodes].tocsr())
             nodes, t = nodes[lab2 == 0], t[lab2 == 0]
+            if filled.size and depth is not None and np.isin(nodes, filled).any():
+                # a filled tube ends where it has no inside (a strip of the hip's skin past the elbow)
+                m = _inside_span(nodes, pts, sg.curve_world, depth, p.thin_part_fill_end_depth, spacing)
+                nodes, t = nodes[m], t[m]
+                nc2, lab2 = connected_components(W[nodes][:, nodes].tocsr())
+                nodes, t = nodes[lab2 == 0], t[lab2 == 0]
         touching = np.unique(segid[W[nodes].indices])
         touching = touching[touching >= 0]
         out.append((nodes, t - t.min(), 2 if touching.size >= 2 else 1))

@@ -236,10 +236,7 @@ OFF = SegmentParams(thin_part_radius_fraction=0.0)  # departure F switched off
 # arms_at_sides for random_subject(1) (the heavier subject): no thin piece of segment size outside the buffer
 # at 0.5-0.6 of its trunk's inscribed radius (7.0-8.4 cm); at 0.62-0.65 the arm pieces take the thigh tops and
 # the trunk's edge: 3:0.70-0.73(279-300) (docs/segment.md, F)
-_CONTACT_FAILS = {1: "random_subject(1): at 0.5-0.55 of the body's inscribed radius each arm is thin in three pieces "
-                     "of 43-95 nodes, below segment size (the arm passes inside the hip's outline at the elbow); at "
-                     "0.6-0.65 the thigh tops and the trunk's edge join them (arms 0.70-0.73); joining the pieces "
-                     "(thin_part_join_hops=3, off) gives 0.87 and 0.46 of the arm (test_thin_contact.py)"}
+_CONTACT_FAILS: dict = {}  # random_subject(1) passes since thin_part_fill_* (test_contact_arms.py)
 
 
 @pytest.mark.parametrize("subject", [

@@ -21,10 +21,10 @@ def _arm_rows(shapes, seg, lab):
 
 def test_join_gives_each_arm_of_subject_1_one_piece(shapes):
     idx, pts, lab = shapes.synth_body("arms_at_sides", 0.02, 1)
-    off = segment_nodes(idx, pts)
+    off = segment_nodes(idx, pts, SegmentParams(thin_part_fill_fraction=0.0))  # (the fill gives 0.97 instead)
     assert off.ok, off.message
-    assert all(not rows for rows in _arm_rows(shapes, off, lab).values())  # the strict xfail's case
-    on = segment_nodes(idx, pts, SegmentParams(thin_part_join_hops=3))
+    assert all(not rows for rows in _arm_rows(shapes, off, lab).values())
+    on = segment_nodes(idx, pts, SegmentParams(thin_part_join_hops=3, thin_part_fill_fraction=0.0))
     assert on.ok, on.message
     for arm, rows in _arm_rows(shapes, on, lab).items():
         assert len(rows) == 1, rows
