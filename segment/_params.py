@@ -246,6 +246,19 @@ class SegmentParams:
     its curve) with no node at least this deep (node spacings; a strip of surface, not a tube: the hip's
     skin where the hanging arm's elbow passes inside the hip's outline). 0: no trim (arms 0.89(251), 27
     trunk voxels from the elbow down); 1.2: 0.93(242); 2.0: as 1.5."""
+    thin_part_neck_conductance: float = 0.0
+    """... a thin piece that fails the linearity or spread test is split at the best sweep cut of its own
+    Fiedler vector when that cut's conductance (edges cut over the smaller side's degree sum) is at most
+    this (two limbs joined through a neck of a few voxels: a hand on a thigh), and each side of segment
+    size faces the tests on its own; 0 (default): off. At 0.001, exact voxels (2 cm, 80 synth cases): run
+    for random_subject(1) gets its hanging arm, 4:0.95(489) with 466 of its 559 voxels (its piece at 0.5 of
+    the inscribed radius, [16 trunk, 488 arm, 244 thigh], is cut through one edge at the hand: conductance
+    0.0003; trunk 0.73 -> 0.79, still under the open test's 0.87: the thigh stays in it), and hand_on_knee
+    (default subject) keeps the arm it has without the fill, 4:1.00(185) (0.0006); no other case changes
+    (the next conductances are 0.0015-0.004: arms_crossed s1 / s3, stand s1, hand_on_knee s2, whose sides are
+    impure arm pieces at 0.005). Standard suite, end to end: hand_on_knee s1 0.851 -> 0.894 (correct now;
+    a pure arm piece 4:1.00(262)), hand_on_knee s4 0.813 -> 0.494 (a head + arm side, 0.62(149)); all 84.36 ->
+    84.04 %, contact 81.14 -> 79.99 %: not neutral, hence off."""
     thin_part_regrow: bool = False
     """... a piece that fails the spread test (two limbs in contact) is segmented on its own eigenmap by
     spline growing, and its chains that pass the linearity and spread tests are kept (measured: changes
@@ -501,6 +514,9 @@ class SegmentParams:
                 f"{self.thin_part_fill_tube}, {self.thin_part_fill_end_depth}, {self.thin_part_fill_max_added}, "
                 f"{self.thin_part_fill_cos}"
             )
+        if self.thin_part_neck_conductance < 0:
+            raise EigenbodyError(
+                f"SegmentParams.thin_part_neck_conductance: expected >= 0, got {self.thin_part_neck_conductance}")
         if self.thin_part_join_hops < 0:
             raise EigenbodyError(f"SegmentParams.thin_part_join_hops: expected >= 0, got {self.thin_part_join_hops}")
         if self.side_join_voxels < 0 or not 0 <= self.side_join_end_fraction <= 0.5:

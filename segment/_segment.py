@@ -705,6 +705,22 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
             rec["kept"] = True
             keep(nodes, t)
             continue
+        if p.thin_part_neck_conductance > 0 and "linearity" in rec and nodes.size >= 2 * min_size:
+            # two limbs joined through a neck of a few voxels (a hand on a thigh): split at the Fiedler sweep cut
+            phi, sides = _neck_split(W, nodes, p)
+            rec["neck_conductance"] = phi
+            if phi <= p.thin_part_neck_conductance:
+                rec["neck_sides"] = []
+                for side in sides:
+                    r2 = {"nodes": int(side.size), "kept": False}
+                    rec["neck_sides"].append(r2)
+                    if side.size < min_size:
+                        continue
+                    t2 = piece_test(side, None, r2)
+                    if t2 is not False:
+                        r2["kept"] = True
+                        keep(side, t2)
+                continue
         if not p.thin_part_regrow or "spread" not in rec or nodes.size < 2 * min_size:
             continue
         # two limbs in contact: grow chains on the piece's own eigenmap (a tree of 1-D parts)
@@ -726,6 +742,36 @@ def _thin_parts(idx, pts, Y, W, segid, p: SegmentParams, n, radius_nodes, buffer
                 r2["kept"] = True
                 keep(cn, np.asarray(t2, np.float64))
     return out
+
+
+def _neck_split(W, nodes, p: SegmentParams):
+    """(conductance, (side a, side b)) of the best sweep cut of the piece ``nodes`` along its Fiedler vector.
+
+    The prefixes of the nodes ordered by their Fiedler value are the candidate sides; the conductance of a
+    side is the number of graph edges it cuts over the smaller of the two sides' degree sums. A piece made
+    of two parts joined through a neck of a few voxels has a cut of a few edges there (conductance ~1e-3).
+    """
+    sub = W[nodes][:, nodes].tocsr()
+    try:
+        y, _, _ = laplacian_eigenmap(sub, 1, p)
+    except EigenbodyError:
+        return np.inf, (nodes, nodes[:0])
+    order = np.argsort(y[:, 0], kind="stable")
+    pos = np.empty(nodes.size, np.int64)
+    pos[order] = np.arange(nodes.size)
+    coo = sp.triu(sub, k=1).tocoo()
+    lo = np.minimum(pos[coo.row], pos[coo.col])
+    hi = np.maximum(pos[coo.row], pos[coo.col])
+    # an edge is cut by the prefixes of lengths lo + 1 .. hi
+    diff = np.zeros(nodes.size + 1)
+    np.add.at(diff, lo + 1, coo.data)
+    np.add.at(diff, hi + 1, -coo.data)
+    cut = np.cumsum(diff)[1:nodes.size]
+    deg = np.asarray(sub.sum(axis=1)).ravel()[order]
+    vol = np.cumsum(deg)[: nodes.size - 1]
+    phi = cut / np.maximum(np.minimum(vol, deg.sum() - vol), 1e-12)
+    k = int(np.argmin(phi))
+    return float(phi[k]), (np.sort(nodes[order[: k + 1]]), np.sort(nodes[order[k + 1:]]))
 
 
 def _strand_free(W, max_degree: int) -> np.ndarray:

@@ -7,6 +7,10 @@ passes inside the hip's outline. The upper-arm and forearm pieces lie along one 
 the free nodes near their common curve that are thin at the trunk's ball (0.7 of the inscribed radius), and
 less the strip of the hip's skin below the elbow, each arm is one segment 0.97(227) holding 220 of its 396
 voxels. The thin hand piece beside the thigh runs across the arm (|cos| 0.52) and is not grouped.
+
+Also the opt-in neck split (``SegmentParams.thin_part_neck_conductance``, off): a thin piece made of two limbs
+joined through a neck of a few voxels (run, random_subject(1): arm + thigh, joined at the hand) is cut at its
+Fiedler sweep cut.
 """
 
 import numpy as np
@@ -50,16 +54,34 @@ def test_filled_tube_gives_back_the_hips_skin_past_the_elbow(shapes):
 
 
 @pytest.mark.parametrize(("pose", "subject"), [("arms_at_sides", None), ("t_pose", None), ("walk", 3)])
-def test_fill_leaves_cases_without_broken_thin_pieces_unchanged(shapes, pose, subject):
+@pytest.mark.parametrize("other", [{"thin_part_fill_fraction": 0.0}, {"thin_part_neck_conductance": 0.001}],
+                         ids=["fill_off", "neck_on"])
+def test_fill_and_neck_split_leave_cases_without_the_problem_unchanged(shapes, pose, subject, other):
     # the default subject's hanging arms are thin in one piece each; the open poses have no arm piece to join
+    # and no thin piece with a neck
     idx, pts, _ = shapes.synth_body(pose, 0.02, subject)
-    on = shapes.segment_body(pose, 0.02, subject)
-    off = segment_nodes(idx, pts, SegmentParams(thin_part_fill_fraction=0.0))
-    assert np.array_equal(on.segment_id, off.segment_id)
+    default = shapes.segment_body(pose, 0.02, subject)
+    seg = segment_nodes(idx, pts, SegmentParams(**other))
+    assert np.array_equal(default.segment_id, seg.segment_id)
+
+
+def test_neck_split_gives_run_s1_its_hanging_arm(shapes):
+    # opt-in (thin_part_neck_conductance, off): run, random_subject(1), whose arm 4 (hand on the hip, upper
+    # arm on the trunk) has no chain; its thin piece is arm + thigh joined through one edge at the hand
+    idx, pts, lab = shapes.synth_body("run", 0.02, 1)
+    off = shapes.segment_body("run", 0.02, 1)
+    assert not [t for t in shapes.purity_table(off, lab) if t[2] == 4]
+    on = segment_nodes(idx, pts, SegmentParams(thin_part_neck_conductance=0.001))
+    assert on.ok, on.message
+    rows = [t for t in shapes.purity_table(on, lab) if t[2] == 4]
+    # measured 4:0.95(489): 466 of the arm's 559 voxels, 20 thigh, 3 trunk
+    assert len(rows) == 1 and rows[0][3] >= 0.95 and rows[0][3] * rows[0][1] >= 0.8 * np.sum(lab == 4), rows
+    necks = [r["neck_conductance"] for r in on.info["thin_parts"] if r.get("neck_sides")]
+    assert necks and min(necks) < 0.001
 
 
 @pytest.mark.parametrize("field", ["thin_part_fill_fraction", "thin_part_fill_gap", "thin_part_fill_tube",
-                                   "thin_part_fill_max_added",
+                                   "thin_part_fill_max_added", "thin_part_neck_conductance",
                                    "thin_part_fill_end_depth", "thin_part_fill_cos"])
 def test_fill_fields_are_checked(field):
     with pytest.raises(EigenbodyError, match=field):
