@@ -309,6 +309,28 @@ class SegmentParams:
     leg_raised s1 0.96, kneel s3 0.77, lean s3 1.00), a strip of the trunk's surface past the shoulder about a
     third (reach_up, default subject at 3 cm turned 35 deg: 0.35; kept, it took 34 trunk voxels into the arm,
     3:0.98(121) -> 0.82(155), tests/register/test_register_pipeline.py)."""
+    extend_retry_longer: bool = False
+    """... the retry with the trunk's ball is also made where the chain's own ball gave a continuation long
+    enough to keep, and replaces it when it is a tube (``extend_retry_min_thin_fraction``) reaching at least
+    ``extend_retry_min_gain`` end radii farther: an upper arm that presses into the trunk only after a few
+    layers (walk, random_subject(3): the own ball's continuation stops after 4.6 r at a layer of 4 thin nodes
+    of 9 in the tube, all arm; the trunk's ball follows it for 9.8 r). Exact voxels, 80 synth cases: 3
+    change, every chain as pure or purer: walk s3 arms 3:1.00(196) 4:1.00(197) -> 3:1.00(256) 4:1.00(219)
+    (with ``shoulder_trim``), trunk 0.875 -> 0.898; run s1 arm 3:1.00(396) -> 1.00(448), trunk 0.726 ->
+    0.732; stand s3 arms 1.00(180) -> 1.00(259), trunk 0.898 -> 0.947. **Off by default**: on the standard
+    suite (carves) it continues kneel s4's kneeling leg chain (314 -> 340 voxels, still pure) and register then
+    loses that case (label accuracy 0.745 -> 0.628, joints 37 -> 173 mm; all 84.36 -> 84.23 %, correct 63 ->
+    62 %, p90 117.4 -> 119.8 mm); no other case changes by more than a point. Departure M; docs/segment.md, M."""
+    extend_retry_min_gain: float = 1.0
+    """... the extra length (end radii along the axis) the trunk's-ball continuation must reach (walk s3: 9.8 r
+    against 4.6 r and 6.8 against 5.4; run s1 5.1 against 3.7; the 24 open cases change alike from 0.5 to
+    1.0; at 2 or 3 only walk s3's first arm)."""
+    extend_type2_chains: bool = False
+    """... Type 2 chains (grown from their middle both ways) are continued too, from either end (a hanging
+    arm's chain grown from the elbow: run, random_subject(3), arm 4:1.00(195) of 332). Exact voxels, 80 synth
+    cases: 3 change, each for the better: run s3 arm 1.00(195) -> 0.98(273), trunk 0.841 -> 0.861;
+    hands_on_hips s1 arms 1.00(436) -> 1.00(487), trunk 0.861 -> 0.878; hands_on_hips s3 arms 1.00(218) ->
+    1.00(290), trunk 0.840 -> 0.877. Off by default: see /work/notes/sho_doc.md for the standard suite."""
     extend_tube_factor: float = 1.2
     """... a candidate's largest distance from the axis, as a multiple of the end radius."""
     extend_min_layer_fraction: float = 0.35
@@ -322,6 +344,40 @@ class SegmentParams:
     not a limb lying against the trunk)."""
     extend_max_length: float = 20.0
     """... at most this many end radii along the axis."""
+    shoulder_trim: bool = True
+    """Give back the nodes of a thin grown Type 1 chain's attached end that lie outside its own tube (departure
+    T, ``segment/_shoulder.py``): a raised arm's chain that ran on over the top of the shoulder (reach_up,
+    random_subject(2): 17 trunk voxels in each arm chain, 0.946). The tube is measured on the chain a few
+    radii behind its end zone (``shoulder_trim_ref_near`` to ``shoulder_trim_ref_far`` end radii from the end
+    zone's centroid, towards the free end: its principal axis and its nodes' largest distance from it, ``R``);
+    the nodes nearer the end than that stretch and more than ``R + shoulder_trim_margin`` from the axis are
+    made free (with what that cuts off from the chain), for the remainder. Runs after M, before the thin-part
+    split; 3-D only. Exact voxels, 80 synth cases: 14 change by 1-14 nodes a chain, no limb less pure:
+    reach_up s2 arms 0.946(316) -> 0.968(309) (its strict xfail passes), run s2 arm 0.899 -> 0.922,
+    hand_on_knee s2 0.919 -> 0.944, kneel s2 0.927 -> 0.936, kneel s3 0.970 -> 0.988, hand_on_knee s3 0.984
+    -> 0.996, walk 0.985 -> 0.995, stand 0.974 -> 0.977, sit s3's legs 0.993 -> 1.000; own arm voxels given
+    back in hand_on_head s3 and wave s3 (8 each; trunk 0.886 -> 0.884, 0.959 -> 0.956), stand s3 (2 each).
+    Standard suite end to end (cached, 86 cases): label accuracy 84.36 -> 84.36 %, correct 63 -> 63 %, joint
+    median 27.9 -> 28.0 mm, p90 117.4 -> 116.5 mm; no case changes by more than a point. The subject-2 arms of
+    t_pose and a_pose run on along the clavicle inside the tube: not given back."""
+    shoulder_trim_max_radius_fraction: float = 0.45
+    """... only chains whose end radius (``extend_radius_percentile`` of the end zone's body depth) is at most
+    this fraction of the body's largest inscribed radius: arms (random_subject(2)'s: 0.40; M's 0.35 leaves
+    them out) and necks, not legs (0.5-0.6)."""
+    shoulder_trim_ref_near: float = 2.0
+    """... the tube is measured on the chain's nodes between this many and ``shoulder_trim_ref_far`` end radii
+    from the end zone's centroid; the nodes nearer than this (and past that stretch along the axis) may be
+    given back."""
+    shoulder_trim_ref_far: float = 6.0
+    """... (end radii; about the upper arm)."""
+    shoulder_trim_margin: float = 1.0
+    """... a node is outside the tube when it lies more than this many node spacings beyond ``R`` (at 0.5 the
+    24 open cases gave back 1-45 own nodes from 30 chains, arms, heads and legs (measured with the stretch
+    chosen by distance alone); at 1.0 only reach_up s2's 7 + 7 trunk nodes, run s2's 8 trunk nodes and walk's
+    4, half of them trunk)."""
+    shoulder_trim_max_tube_ratio: float = 1.2
+    """... and only where that stretch is a straight tube: ``R`` at most this multiple of the end radius (a
+    bent arm's elbow in the stretch widens it: run 3.47 / 2.0; kept: 0.92-1.1, reach_up s2 2.21 / 2.0)."""
     fork_chains: bool = False
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free nodes their own
@@ -462,6 +518,11 @@ class SegmentParams:
             raise EigenbodyError(
                 f"SegmentParams.side_join_voxels, side_join_end_fraction: expected >= 0 and in [0, 0.5], got "
                 f"{self.side_join_voxels}, {self.side_join_end_fraction}"
+            )
+        if not 0 < self.shoulder_trim_ref_near < self.shoulder_trim_ref_far:
+            raise EigenbodyError(
+                f"SegmentParams.shoulder_trim_ref_near, shoulder_trim_ref_far: expected 0 < near < far, got "
+                f"{self.shoulder_trim_ref_near}, {self.shoulder_trim_ref_far}"
             )
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")

@@ -11,13 +11,13 @@ import scipy.sparse as sp
 from capture import EigenbodyError
 
 from ._bend import continue_bent_chains, start_cluster_size
-from ._chains import grown_type1_chains
 from ._contact import chains_across_contacts, chains_split_by, cut_contacts, split_clasped_chains
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
 from ._graph import build_graph, connected_components
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
+from ._shoulder import trim_to_tube
 from ._solids import redecide_junctions
 from ._spline import fit_curve, grow_chains
 
@@ -252,6 +252,9 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         depth = _node_depth(idx)
         info["extended_chains"] = _extend_chains(idx, W, segid, site, types, n_grown, depth, p,
                                                  p.merge_end_fraction)
+    if p.shoulder_trim:
+        depth = _node_depth(idx) if depth is None else depth
+        info["shoulder_trim"] = trim_to_tube(idx, W, segid, site, types, n_grown, depth, p)
     if p.fork_chains:
         depth = _node_depth(idx) if depth is None else depth
         info["fork_chains"] = continue_forks(idx, W, segid, site, types, n_grown, depth, p)
@@ -1113,15 +1116,18 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
     first layers' median (a strip of surface, not a tube), when the axis has
     turned by more than ``extend_max_turn_deg`` or after ``extend_max_length``
     radii; an extension shorter than ``extend_min_length`` radii is given back.
-    The added nodes' site values continue the chain's, at its own rate along
-    the axis. Modifies ``segid`` and ``site`` in place; returns ``(chain id,
+    Where it is given back, it is retried with the trunk's ball
+    (``extend_thin_from_body``); with ``extend_retry_longer`` the retry is made
+    for a kept continuation too and replaces it when it reaches
+    ``extend_retry_min_gain`` radii farther. The added nodes' site values
+    continue the chain's, at its own rate along the axis. Modifies ``segid`` and ``site`` in place; returns ``(chain id,
     nodes added, length in radii)`` triples.
     """
     X = idx.astype(np.float64)
     dmax = float(depth.max())
     thin_cache: dict = {}
     out = []
-    for c, order in grown_type1_chains(segid, site, types, n_grown, 20):
+    for c, order, sgn in _chain_ends(segid, site, types, n_grown, p.extend_type2_chains):
         m = order.size
         end = order[int((1 - frac) * m):]
         back = order[int((1 - 2 * frac) * m): int((1 - frac) * m)]
@@ -1136,7 +1142,7 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
         s0 = float(((X[end] - o0) @ a).max())
         # site value per grid unit along the axis near the end (the chain's own t scale)
         sw = (X[win] - o0) @ a
-        slope = float(np.polyfit(sw, site[win], 1)[0]) if np.ptp(sw) > 0 else 0.0
+        slope = sgn * float(np.polyfit(sw, site[win], 1)[0]) if np.ptp(sw) > 0 else 0.0
         if not slope > 0:
             slope = float(np.ptp(site[order]) / max(np.ptp((X[order] - o0) @ a), 1e-9))
         # the thin test's ball: the chain's own (a multiple of its end radius), then, where that continuation
@@ -1144,6 +1150,7 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
         balls = [min(p.extend_thin_factor * r, p.extend_max_thin_fraction * dmax)]
         if p.extend_thin_from_body and p.extend_max_thin_fraction * dmax > balls[0] + 1e-9:
             balls.append(p.extend_max_thin_fraction * dmax)
+        best = None
         for R in balls:
             key = round(R, 2)
             if key not in thin_cache:
@@ -1152,16 +1159,42 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
             # the trunk's ball is kept for a tube (a limb, pressed into the trunk or not: most of its cross-section
             # thin), not for a strip of the trunk's surface past the shoulder (about a third)
             tube_ok = R == balls[0] or sum(x.size for x in taken) >= p.extend_retry_min_thin_fraction * n_tube
-            if taken and length >= p.extend_min_length * r and tube_ok:
-                break
-        else:
+            if not (taken and length >= p.extend_min_length * r and tube_ok):
+                continue
+            if best is None:
+                best = (taken, length)
+                if not p.extend_retry_longer:
+                    break
+            elif length >= best[1] + p.extend_retry_min_gain * r:
+                # the chain's own ball stopped where the upper arm presses into the trunk; the trunk's ball
+                # follows the tube on
+                best = (taken, length)
+        if best is None:
             continue
+        taken, length = best
         a0 = a
         add = np.concatenate(taken)
         segid[add] = c
-        site[add] = site[order].max() + slope * np.maximum((X[add] - o0) @ a0 - s0, 0.0) + 1e-9
+        step = slope * np.maximum((X[add] - o0) @ a0 - s0, 0.0) + 1e-9
+        site[add] = site[order].max() + step if sgn > 0 else site[order].min() - step
         out.append((c, int(add.size), round(length / max(r, 1e-9), 1)))
     return out
+
+
+def _chain_ends(segid, site, types, n_grown: int, type2: bool):
+    """(chain id, its nodes in site order towards the end to continue, +1 / -1: site values rise / fall towards
+    it) for every grown Type 1 chain of 20 nodes or more (its attached end: the high site values), and with
+    ``type2`` both ends of every such Type 2 chain (grown from its middle, either end may be attached). Read when
+    each is reached (a Type 2 chain's second end sees its first end's continuation)."""
+    for c in range(n_grown):
+        if types[c] != 1 and not (type2 and types[c] == 2):
+            continue
+        for sgn in ((1.0, -1.0) if types[c] == 2 else (1.0,)):
+            nodes = np.flatnonzero(segid == c)
+            if nodes.size < 20:
+                break
+            order = nodes[np.argsort(site[nodes], kind="stable")]
+            yield c, (order if sgn > 0 else order[::-1]), sgn
 
 
 def _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin, p: SegmentParams):

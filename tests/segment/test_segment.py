@@ -81,7 +81,6 @@ _OPEN_FAILS = {
     ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder by two "
                    "layers, where the body's depth is what the arm's tube explains (docs/segment.md, H)",
     ("a_pose", 2): "arms 0.93 (shoulder overshoot, as t_pose)",
-    ("reach_up", 2): "arms 0.946 (shoulder overshoot, as t_pose)",
     ("walk", 1): "trunk 0.856 (0.831 before extend_thin_from_body: the pressed upper arm is now continued, "
                  "3:0.99(399) of 518); the other arm is a thin piece 4:0.98(373) of 501 that leaves 135 arm "
                  "voxels in the trunk, and the legs' tops (225 + 261 voxels) stay there",
