@@ -327,10 +327,14 @@ class SegmentParams:
     1.0; at 2 or 3 only walk s3's first arm)."""
     extend_type2_chains: bool = False
     """... Type 2 chains (grown from their middle both ways) are continued too, from either end (a hanging
-    arm's chain grown from the elbow: run, random_subject(3), arm 4:1.00(195) of 332). Exact voxels, 80 synth
-    cases: 3 change, each for the better: run s3 arm 1.00(195) -> 0.98(273), trunk 0.841 -> 0.861;
-    hands_on_hips s1 arms 1.00(436) -> 1.00(487), trunk 0.861 -> 0.878; hands_on_hips s3 arms 1.00(218) ->
-    1.00(290), trunk 0.840 -> 0.877. Off by default: see /work/notes/sho_doc.md for the standard suite."""
+    arm's chain grown from the elbow: run, random_subject(3), arm 4:1.00(195) of 332; a hand-on-hip arm's
+    loop). Exact voxels, 80 synth cases: 3 change, each for the better: run s3 arm 1.00(195) -> 0.98(273),
+    trunk 0.841 -> 0.861; hands_on_hips s1 arms 1.00(436) -> 1.00(487), trunk 0.861 -> 0.878; hands_on_hips
+    s3 arms 1.00(218) -> 1.00(290), trunk 0.840 -> 0.877. Standard suite end to end (cached, 86 cases, with
+    ``shoulder_trim``): label accuracy 84.36 -> 84.39 %, correct 63 -> 63 %, joint median 28.0 -> 27.8 mm, p90
+    116.5 -> 115.7 mm; one case changes by more than a point, sit s1 0.739 -> 0.755 (joints 85.6 -> 70.7 mm).
+    **Off by default**: the quick suite's sit s1 (another rig) then has a joint median of 63.4 mm, over its
+    ceiling of 62.0 (53.7 recorded; tests/eigenbody/test_regression.py)."""
     extend_tube_factor: float = 1.2
     """... a candidate's largest distance from the axis, as a multiple of the end radius."""
     extend_min_layer_fraction: float = 0.35

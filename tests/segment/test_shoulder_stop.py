@@ -1,5 +1,5 @@
 """The arm chains' ends at the shoulder: departure T (``shoulder_trim``, segment/_shoulder.py, on) and M's longer
-retry (``extend_retry_longer``, off by default)."""
+retry (``extend_retry_longer``, off by default) and its Type 2 chains (``extend_type2_chains``, off by default)."""
 
 import numpy as np
 import scipy.sparse as sp
@@ -86,6 +86,7 @@ def test_trim_leaves_arms_ending_in_their_tube_alone(shapes):
 
 
 LONGER = SegmentParams(extend_retry_longer=True)
+TYPE2 = SegmentParams(extend_type2_chains=True)
 
 
 def test_pressed_upper_arm_is_followed_by_the_longer_retry(shapes):
@@ -112,13 +113,22 @@ def test_longer_retry_leaves_kept_continuations_alone(shapes):
 
 def test_type2_arm_chain_is_continued_when_asked(shapes):
     # run, random_subject(3): the arm chain grown from the elbow both ways (Type 2) holds 195 of 332 arm voxels;
-    # extend_type2_chains (off by default) continues it from its ends as M does a Type 1 chain's attached end
+    # extend_type2_chains (off by default: the quick suite's sit s1 joints) continues it from its ends as M does
+    # a Type 1 chain's attached end (273, 0.98)
     idx, pts, lab = shapes.synth_body("run", 0.02, 3)
-    base = shapes.segment_body("run", 0.02, 3)
-    on = segment_nodes(idx, pts, SegmentParams(extend_type2_chains=True))
-    arm_off = shapes.chains_by_label(base, lab)[4]
+    off = shapes.segment_body("run", 0.02, 3)
+    on = segment_nodes(idx, pts, TYPE2)
+    arm_off = shapes.chains_by_label(off, lab)[4]
     arm_on = shapes.chains_by_label(on, lab)[4]
-    assert any(base.segments[c].seg_type == 2 for c, _, _ in on.info["extended_chains"]), on.info["extended_chains"]
-    assert not any(base.segments[c].seg_type == 2 for c, _, _ in base.info["extended_chains"])
+    assert any(on.segments[c].seg_type == 2 for c, _, _ in on.info["extended_chains"]), on.info["extended_chains"]
+    assert not any(off.segments[c].seg_type == 2 for c, _, _ in off.info["extended_chains"])
     assert arm_on[0] >= arm_off[0] + 50 and arm_on[1] >= 0.95, (arm_off, arm_on)
-    assert shapes.chains_by_label(on, lab)[1][1] > shapes.chains_by_label(base, lab)[1][1]
+    assert shapes.chains_by_label(on, lab)[1][1] > shapes.chains_by_label(off, lab)[1][1]
+
+
+def test_type2_continuation_leaves_type1_poses_alone(shapes):
+    # the default T pose has no Type 2 chain: identical with and without
+    idx, pts, _ = shapes.synth_body("t_pose")
+    off = shapes.segment_body("t_pose")
+    on = segment_nodes(idx, pts, TYPE2)
+    assert np.array_equal(on.segment_id, off.segment_id)
