@@ -89,7 +89,6 @@ _OPEN_FAILS = {
     ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder by two "
                    "layers, where the body's depth is what the arm's tube explains (docs/segment.md, H)",
     ("a_pose", 2): "arms 0.93 (shoulder overshoot, as t_pose)",
-    ("reach_up", 2): "arms 0.946 (shoulder overshoot, as t_pose)",
     ("run", 1): "5 chains, trunk 0.726: arm 4 has no chain (hand on the hip, upper arm on the trunk: a loop; its "
                 "first mode is the 8th eigenvector, 0.74 of its energy there, <= 0.07 in the first six) and leg "
                 "6's thigh stays in the trunk (the chain holds 579 of 1405); the arm-trunk contact is 665 edges at "
@@ -97,11 +96,9 @@ _OPEN_FAILS = {
     ("run", 3): "arm 4:1.00(195) of 345 is a Type 2 chain (both ends meet the trunk's segment): the hand "
                 "touches the thigh (40 voxel edges at 0.64-0.68 m) and its 150 voxels stay in the trunk, which the "
                 "chain's lower end meets; the trunk holds 0.892 since O and S (0.841 before)",
-    ("run", 2): "arm 4:0.899(328): its continuation (M) runs on past the shoulder joint into the trunk's "
-                "shoulder (33 trunk voxels; without M 4:1.00(245), trunk 0.858). From its second layer on the "
-                "tube holds trunk voxels (5 of 22, then 10 of 20) that are as thin as the arm and no deeper than "
-                "its tube (junction_solids leaves it at 0.899): the subject-2 shoulder overshoot; stopped after "
-                "that layer the trunk would be 0.868",
+    ("run", 2): "arm 4:0.922(320): its continuation (M) runs on past the shoulder joint into the trunk's "
+                "shoulder (25 trunk voxels; shoulder_trim gives back the 8 outside its tube, the rest lie in it, "
+                "as thin as the arm and no deeper than its tube; without M 4:1.00(245))",
 }
 OPEN_CASES = [
     pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OPEN_FAILS[(pose, sub)])]
