@@ -397,6 +397,26 @@ class SegmentParams:
     not a limb lying against the trunk)."""
     extend_max_length: float = 20.0
     """... at most this many end radii along the axis."""
+    hand_free_end: bool = True
+    """Re-type a thin grown Type 2 chain as Type 1 when one of its ends is a free end lying against another
+    part (departure V, ``segment/_hand.py``): a hanging arm whose hand touches the thigh with its side is grown
+    from its middle as a Type 2 chain (the contact closes a loop in the eigenmap), and its hand stays in the
+    trunk (run, random_subject(3): arm 4:1.00(195) of 345). Each end of every grown Type 2 chain is continued
+    as departure M continues a Type 1 chain's attached end; the chain is re-typed, its continuations kept, when
+    past its thinner end's tip (along its axis) the body is empty and past the other's the body goes on
+    (``hand_ahead_*``); otherwise it is left as it was. Runs after M, before ``shoulder_trim``; 3-D only.
+    Figures: docs/segment.md, V."""
+    hand_ahead_radius: float = 0.5
+    """... the cylinder past an end's tip has this radius, as a multiple of the end radius (the
+    ``extend_radius_percentile`` of its end zone's body depth)."""
+    hand_ahead_length: float = 3.0
+    """... and this length, in end radii."""
+    hand_ahead_max_open: float = 0.25
+    """... the free end's cylinder is at most this share occupied (run s3's hand: 0.00; a hand pressed into
+    the hip, hands_on_hips default and subjects 2 and 3: 1.00)."""
+    hand_ahead_min_closed: float = 0.5
+    """... and the other end's at least this share (run s3's shoulder: 1.00; hands_on_hips s1's 0.26 and its
+    thin end's 0.00: that loop is kept)."""
     shoulder_trim: bool = True
     """Give back the nodes of a thin grown Type 1 chain's attached end that lie outside its own tube (departure
     U, ``segment/_shoulder.py``): a raised arm's chain that ran on over the top of the shoulder (reach_up,
@@ -618,6 +638,13 @@ class SegmentParams:
             raise EigenbodyError(
                 f"SegmentParams.shoulder_trim_ref_near, shoulder_trim_ref_far: expected 0 < near < far, got "
                 f"{self.shoulder_trim_ref_near}, {self.shoulder_trim_ref_far}"
+            )
+        if min(self.hand_ahead_radius, self.hand_ahead_length) <= 0 or not (
+                0 <= self.hand_ahead_max_open <= 1 and 0 <= self.hand_ahead_min_closed <= 1):
+            raise EigenbodyError(
+                f"SegmentParams.hand_ahead_radius, hand_ahead_length: expected > 0, hand_ahead_max_open, "
+                f"hand_ahead_min_closed in [0, 1]; got {self.hand_ahead_radius}, {self.hand_ahead_length}, "
+                f"{self.hand_ahead_max_open}, {self.hand_ahead_min_closed}"
             )
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")

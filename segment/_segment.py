@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -15,6 +16,7 @@ from ._contact import chains_across_contacts, chains_split_by, cut_contacts, spl
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
 from ._graph import build_graph, connected_components
+from ._hand import free_hand_ends
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._shoulder import trim_to_tube
@@ -252,6 +254,14 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         depth = _node_depth(idx)
         info["extended_chains"] = _extend_chains(idx, W, segid, site, types, n_grown, depth, p,
                                                  p.merge_end_fraction)
+    if p.hand_free_end and idx.shape[1] == 3:
+        # a Type 2 chain whose one end is a free hand lying against another part: Type 1 (departure V)
+        depth = _node_depth(idx) if depth is None else depth
+        info["hand_free_end"] = free_hand_ends(
+            idx, segid, site, types, n_grown, depth, p,
+            lambda c: sum(e[1] for e in _extend_chains(idx, W, segid, site, types, n_grown, depth,
+                                                        replace(p, extend_type2_chains=True),
+                                                        p.merge_end_fraction, only=c)))
     if p.shoulder_trim:
         depth = _node_depth(idx) if depth is None else depth
         info["shoulder_trim"] = trim_to_tube(idx, W, segid, site, types, n_grown, depth, p)
@@ -1291,7 +1301,7 @@ def _trim_splitting_chains(W, segid, site, types, n_grown, min_size, max_fractio
     return trimmed
 
 
-def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams, frac) -> list:
+def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams, frac, only=None) -> list:
     """Continue grown Type 1 chains past their attached end through free nodes as thin as their tube (departure M).
 
     A chain grown from a hanging arm's hand stops where the upper arm begins to
@@ -1311,14 +1321,16 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
     (``extend_thin_from_body``); with ``extend_retry_longer`` the retry is made
     for a kept continuation too and replaces it when it reaches
     ``extend_retry_min_gain`` radii farther. The added nodes' site values
-    continue the chain's, at its own rate along the axis. Modifies ``segid`` and ``site`` in place; returns ``(chain id,
-    nodes added, length in radii)`` triples.
+    continue the chain's, at its own rate along the axis. ``only``: continue that chain alone (departure V).
+    Modifies ``segid`` and ``site`` in place; returns ``(chain id, nodes added, length in radii)`` triples.
     """
     X = idx.astype(np.float64)
     dmax = float(depth.max())
     thin_cache: dict = {}
     out = []
     for c, order, sgn in _chain_ends(segid, site, types, n_grown, p.extend_type2_chains):
+        if only is not None and c != only:
+            continue
         m = order.size
         end = order[int((1 - frac) * m):]
         back = order[int((1 - 2 * frac) * m): int((1 - frac) * m)]

@@ -20,7 +20,7 @@ TRUNK_PURITY_FLOOR = 0.89  # the cases of _TRUNK_SHORT, and the other tests' bod
 # default subject's 0.5 layers leave 41 + 41, and its trunk holds 0.950)
 _TRUNK_SHORT = {
     ("walk", None): 0.930, ("run", None): 0.922, ("walk", 1): 0.913, ("reach_up", 1): 0.921,
-    ("walk", 2): 0.910, ("run", 2): 0.912, ("walk", 3): 0.904, ("run", 3): 0.892,
+    ("walk", 2): 0.910, ("run", 2): 0.912, ("walk", 3): 0.904, ("run", 3): 0.915,
 }
 
 
@@ -84,7 +84,9 @@ def test_paper_2d_example(shapes):
 # holds since departure M (extend_chains) continues the hanging arms' chains along the upper arm lying
 # against the trunk (walk, default: trunk 0.838 -> 0.876; walk, 2: 0.819 -> 0.873; run, default: 0.844 -> 0.879);
 # run, default, since departure N (side_join_voxels) also joins its arm that meets the trunk at its side;
-# walk, 1 since O and S are on (trunk 0.856 -> 0.912)
+# walk, 1 since O and S are on (trunk 0.856 -> 0.912); run, 3 since departure V (hand_free_end) makes its Type 2
+# arm chain, whose hand touches the thigh, a Type 1 chain continued to the hand (4:1.00(195) -> 4:0.98(273),
+# trunk 0.892 -> 0.915)
 _OPEN_FAILS = {
     ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder by two "
                    "layers, where the body's depth is what the arm's tube explains (docs/segment.md, H)",
@@ -93,9 +95,6 @@ _OPEN_FAILS = {
                 "first mode is the 8th eigenvector, 0.74 of its energy there, <= 0.07 in the first six) and leg "
                 "6's thigh stays in the trunk (the chain holds 579 of 1405); the arm-trunk contact is 665 edges at "
                 "ratios <= 3.04 and the arm-thigh one 52 at <= 2.32, under departure G's 4: no cut opens the loop",
-    ("run", 3): "arm 4:1.00(195) of 345 is a Type 2 chain (both ends meet the trunk's segment): the hand "
-                "touches the thigh (40 voxel edges at 0.64-0.68 m) and its 150 voxels stay in the trunk, which the "
-                "chain's lower end meets; the trunk holds 0.892 since O and S (0.841 before)",
     ("run", 2): "arm 4:0.922(320): its continuation (M) runs on past the shoulder joint into the trunk's "
                 "shoulder (25 trunk voxels; shoulder_trim gives back the 8 outside its tube, the rest lie in it, "
                 "as thin as the arm and no deeper than its tube; without M 4:1.00(245))",

@@ -115,9 +115,10 @@ def test_type2_arm_chain_is_continued_when_asked(shapes):
     # run, random_subject(3): the arm chain grown from the elbow both ways (Type 2) holds 195 of 332 arm voxels;
     # extend_type2_chains (off by default: the quick suite's sit s1 joints) continues it from its ends as M does
     # a Type 1 chain's attached end (273, 0.98)
+    # (departure V, hand_free_end, off here: it continues this chain too and re-types it as Type 1)
     idx, pts, lab = shapes.synth_body("run", 0.02, 3)
-    off = shapes.segment_body("run", 0.02, 3)
-    on = segment_nodes(idx, pts, TYPE2)
+    off = shapes.segment_body("run", 0.02, 3, SegmentParams(hand_free_end=False))
+    on = segment_nodes(idx, pts, SegmentParams(extend_type2_chains=True, hand_free_end=False))
     arm_off = shapes.chains_by_label(off, lab)[4]
     arm_on = shapes.chains_by_label(on, lab)[4]
     assert any(on.segments[c].seg_type == 2 for c, _, _ in on.info["extended_chains"]), on.info["extended_chains"]
