@@ -405,18 +405,22 @@ class SegmentParams:
     as departure M continues a Type 1 chain's attached end; the chain is re-typed, its continuations kept, when
     past its thinner end's tip (along its axis) the body is empty and past the other's the body goes on
     (``hand_ahead_*``); otherwise it is left as it was. Runs after M, before ``shoulder_trim``; 3-D only.
-    Figures: docs/segment.md, V."""
+    Exact voxels, 80 synth cases: 2 change: run s3 arm 4:1.00(195) Type 2 -> 4:0.98(273) Type 1, trunk 0.892
+    -> 0.915 (its six-chain strict xfail passes; 20 / 19 / 14 / 13 -> 20 / 20 / 14 / 13 of the 24 open cases
+    pass at trunk 0.87 / 0.90 / 0.93 / 0.95), and kneel s1's impure arm chains (0.79) change type only.
+    Standard suite end to end (cached, 86 cases): every segmentation identical (11 carves have a Type 2
+    chain, none is re-typed), all 84.36 % / 63 % / 28.0 mm. Departure V; docs/segment.md, V."""
     hand_ahead_radius: float = 0.5
     """... the cylinder past an end's tip has this radius, as a multiple of the end radius (the
     ``extend_radius_percentile`` of its end zone's body depth)."""
     hand_ahead_length: float = 3.0
     """... and this length, in end radii."""
     hand_ahead_max_open: float = 0.25
-    """... the free end's cylinder is at most this share occupied (run s3's hand: 0.00; a hand pressed into
-    the hip, hands_on_hips default and subjects 2 and 3: 1.00)."""
+    """... the thinner end's cylinder is at most this share occupied (run s3's hand: 0.16; hands pressed into
+    the hip: 0.88-1.00, hands_on_hips default, s2, s3 and their carves; hands_on_hips s1 0.40)."""
     hand_ahead_min_closed: float = 0.5
-    """... and the other end's at least this share (run s3's shoulder: 1.00; hands_on_hips s1's 0.26 and its
-    thin end's 0.00: that loop is kept)."""
+    """... and the other end's at least this share (run s3's shoulder end: 1.00; the carves of run s1 and sit
+    s1, whose thin ends are open, 0.08 and 0.21: 0.00 there, so they are kept)."""
     shoulder_trim: bool = True
     """Give back the nodes of a thin grown Type 1 chain's attached end that lie outside its own tube (departure
     U, ``segment/_shoulder.py``): a raised arm's chain that ran on over the top of the shoulder (reach_up,
