@@ -92,16 +92,15 @@ def free_hand_ends(idx, segid, site, types, n_grown: int, depth, p, extend) -> l
         end: low site values first), ``added`` (continuation nodes), ``free``
         (the free end, 0 or 1, or None when not re-typed).
     """
+    if not any(types[c] == 2 for c in range(n_grown)):
+        return []
     occ, lo = _occupancy_lookup(idx)
     X = idx.astype(np.float64)
     dmax = float(depth.max())
     frac = p.merge_end_fraction
     out = []
     for c in range(n_grown):
-        if types[c] != 2:
-            continue
-        nodes0 = np.flatnonzero(segid == c)
-        if nodes0.size < 20:
+        if types[c] != 2 or np.count_nonzero(segid == c) < 20:
             continue
         saved = (segid.copy(), site.copy())
         added = 0 if p.extend_type2_chains else int(extend(c))
