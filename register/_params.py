@@ -450,6 +450,39 @@ class RegisterParams:
     volume, cube root (1.02 median on synth's human subjects through carve and
     segment; the junction voxels belong to no chain)."""
 
+    hidden_arms: bool = False
+    """Arms hidden in the trunk's segment (``register._hidden``, a departure
+    from the paper): a missing part with a trunk-placed proximal joint (the
+    arms) is recovered from the trunk's lateral slab below the shoulder when
+    the trunk there is wider than a trunk without arms; labels, skeleton and
+    joints only (a straight prior skeleton at the model's proportions, not a
+    chain), the part stays in ``missing_parts`` and the message says so."""
+
+    hidden_arm_top_ratio: float = 0.03
+    """... the band of trunk nodes searched starts this far (stature ratio)
+    above the trunk rule's shoulder point ..."""
+
+    hidden_arm_length_ratio: float = 0.35
+    """... and ends this far below it, along the trunk's chord (the arm hangs
+    along the trunk; the hand beside the thigh is not the trunk's)."""
+
+    hidden_arm_edge_quantile: float = 0.98
+    """... the band's lateral edge is this quantile of the nodes' offsets across
+    the trunk's curve, towards the arm's side ..."""
+
+    hidden_arm_min_half_width_ratio: float = 0.105
+    """... and the arm is recovered only where that edge lies at least this far
+    (stature ratio) from the trunk's curve: a trunk with no arm at its side is
+    narrower."""
+
+    hidden_arm_width_scale: float = 1.0
+    """... the nodes within this many model arm diameters (``2 * sqrt(2) *
+    thickness.median_ratio * S``) of the edge become the arm's."""
+
+    hidden_arm_joints: bool = True
+    """... a recovered arm also gets its joints (shoulder from the trunk rule,
+    elbow and wrist on the prior skeleton); off: labels and skeleton only."""
+
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
@@ -468,6 +501,9 @@ class RegisterParams:
         if self.merge_max_turn_deg > 180:
             raise EigenbodyError("RegisterParams.merge_max_turn_deg: expected an angle in [0, 180], "
                                  f"found {self.merge_max_turn_deg!r}")
+        if self.hidden_arm_edge_quantile > 1:
+            raise EigenbodyError("RegisterParams.hidden_arm_edge_quantile: expected a quantile in "
+                                 f"[0, 1], found {self.hidden_arm_edge_quantile!r}")
         if self.merge_max_thickness_ratio < 1:
             raise EigenbodyError("RegisterParams.merge_max_thickness_ratio: expected >= 1, "
                                  f"found {self.merge_max_thickness_ratio!r}")

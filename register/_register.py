@@ -39,6 +39,7 @@ from capture import EigenbodyError
 from segment import ChainEnd, Segmentation
 
 from ._chains import Chain, build_chains, connection_table
+from ._hidden import recover_hidden_arms
 from ._joints import estimate_joints, folded_limb_joints, skeleton_of
 from ._joints import joint_scale as joint_scale_of
 from ._labels import _spacing, fill_labels, proximal_fill
@@ -769,6 +770,9 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
         model, skel, joints, filled_pts, fill_info["proximal_fill"], seg.n_nodes, stature, params,
         left_axis=sides["left"])
     missing = tuple(best.terms["missing"])
+    labels, skel, joints, hidden_info = recover_hidden_arms(pts, labels, model, skel, joints, missing,
+                                                            sides["left"], stature, params)
+    fill_info["hidden_arms"] = hidden_info
     merged = {k: v for k, v in best.terms["parts"].items() if len(v["segments"]) > 1}
     leftover = sorted(best.terms["leftover"])
     msg = [f"registered {len(best.assignment)}/{len(model.parts)} parts of {model.name!r} from "
@@ -811,6 +815,11 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
                        f"{k} {v}" for k, v in fill_info["proximal_fill"].items())
                    + ("; hip and knee from the fill: " + ", ".join(fill_info["proximal_fill_joints"])
                       if fill_info["proximal_fill_joints"] else ""))
+    recovered = [k for k, v in hidden_info.items() if v["recovered"]]
+    if recovered:
+        msg.append("arm recovered from the trunk's side: model prior, not a chain: " + ", ".join(
+            f"{k} ({hidden_info[k]['nodes']} trunk nodes relabelled; shoulder, elbow and wrist at the "
+            "model's proportions)" for k in recovered))
     msg.append(sides["message"])
     info.update(
         seconds=time.perf_counter() - t0, seconds_enumerate=t_enum - t0, fill=fill_info,
