@@ -121,13 +121,16 @@ def recover_hidden_arms(points_world: np.ndarray, labels: np.ndarray, model: Bod
         off = pts[band] @ lat - centre_lat
         edge = float(np.quantile(off, params.hidden_arm_edge_quantile))
         rec = {"half_width_ratio": edge / S}
-        hb = h[band]
-        for key, lo, hi in (("edge_chest_ratio", -0.12, 0.0), ("edge_waist_ratio", -0.30, -0.18)):
-            m = (hb >= lo * S) & (hb <= hi * S)
-            rec[key] = float(np.quantile(off[m], params.hidden_arm_edge_quantile)) / S if m.sum() >= 5 \
-                else float("nan")
+        # the other side of the same band: the trunk's own half-width where that arm was found
+        rec["mirror_half_width_ratio"] = float(np.quantile(-off, params.hidden_arm_edge_quantile)) / S
         if edge < params.hidden_arm_min_half_width_ratio * S:
             rec.update(recovered=False, nodes=0, reason="trunk no wider than the model's at the side")
+            info[name] = rec
+            continue
+        mirror_found = part.mirror is not None and part.mirror not in missing
+        if mirror_found and edge - rec["mirror_half_width_ratio"] * S < params.hidden_arm_min_excess_ratio * S:
+            rec.update(recovered=False, nodes=0,
+                       reason="trunk no wider at this side than at the side of the arm found")
             info[name] = rec
             continue
         width = params.hidden_arm_width_scale * 2.0 * np.sqrt(2.0) * part.thickness.median_ratio * S
@@ -143,6 +146,7 @@ def recover_hidden_arms(points_world: np.ndarray, labels: np.ndarray, model: Bod
         bins = np.floor(hq / (0.03 * S)).astype(np.int64)
         spans = [float(np.quantile(fq[bins == b], 0.9) - np.quantile(fq[bins == b], 0.1))
                  for b in np.unique(bins) if int((bins == b).sum()) >= 5]
+        rec["reach_ratio"] = float(-np.quantile(hq, 0.05)) / S
         rec["depth_ratio"] = float(np.median(spans)) / S if spans else float("nan")
         c = q.mean(axis=0)
         _, _, vt = np.linalg.svd(q - c, full_matrices=False)

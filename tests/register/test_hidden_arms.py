@@ -31,7 +31,8 @@ def _conftest():
     return conftest
 
 
-_ON = dict(hidden_arms=True, hidden_arm_width_scale=0.5, hidden_arm_min_half_width_ratio=0.10)
+_ON = dict(hidden_arms=True)  # the defaults
+_OFF = register.RegisterParams(hidden_arms=False)
 
 
 def _arms_at_sides(human):
@@ -63,13 +64,13 @@ def hidden():
 
 def test_off_leaves_the_arms_missing_and_in_the_trunk(hidden):
     seg, truth = hidden
-    reg = register.register(seg)
+    reg = register.register(seg, params=_OFF)
     assert set(reg.missing_parts) == {"left_arm", "right_arm"}
     arm_nodes = np.isin(truth, (_LEFT_ARM, _RIGHT_ARM))
     # the fill gives the hidden arms to the trunk: the situation the recovery is for
     assert np.mean(reg.labels[arm_nodes] == PART_IDS["trunk"]) > 0.9
     assert "recovered" not in reg.message
-    assert not any(v.get("recovered") for v in reg.info["fill"]["hidden_arms"].values())
+    assert reg.info["fill"]["hidden_arms"] == {}
 
 
 @pytest.mark.parametrize("joints", [True, False])
@@ -108,7 +109,7 @@ def test_a_trunk_without_arms_at_its_sides_is_left_alone(human):
     """The width gate: the same body with the arms removed (no voxels) recovers nothing."""
     chains = [c for i, c in enumerate(_arms_at_sides(human)) if i not in (_LEFT_ARM, _RIGHT_ARM)]
     seg, _truth, _ = _conftest().build_segmentation(chains, voxel_m=0.03)
-    off = register.register(seg)
+    off = register.register(seg, params=_OFF)
     on = register.register(seg, params=register.RegisterParams(**_ON))
     assert set(on.missing_parts) == {"left_arm", "right_arm"}
     assert np.array_equal(off.labels, on.labels)
@@ -119,12 +120,29 @@ def test_a_trunk_without_arms_at_its_sides_is_left_alone(human):
 
 def test_an_open_pose_is_untouched(make_seg, human):
     seg, _truth, _ = make_seg(human("A"), voxel_m=0.03)
-    off = register.register(seg)
+    off = register.register(seg, params=_OFF)
     on = register.register(seg, params=register.RegisterParams(**_ON))
     assert off.missing_parts == () and on.missing_parts == ()
     assert np.array_equal(off.labels, on.labels)
     assert on.info["fill"]["hidden_arms"] == {}
     assert off.message == on.message
+
+
+def test_the_found_arms_side_is_the_reference(human):
+    """One arm found (a T-pose arm), no other arm at all, the width gate lowered so that it passes:
+    the missing arm is not recovered, since the trunk is no wider at its side than at the other."""
+    chains = human("T")
+    chains = [c for i, c in enumerate(chains) if i != _LEFT_ARM]
+    seg, _truth, _ = _conftest().build_segmentation(chains, voxel_m=0.03)
+    off = register.register(seg, params=_OFF)
+    p = register.RegisterParams(**_ON, hidden_arm_min_half_width_ratio=0.03)
+    on = register.register(seg, params=p)
+    # one arm missing (which name the single arm found gets is decide_sides' business)
+    assert len(on.missing_parts) == 1 and on.missing_parts[0] in ("left_arm", "right_arm")
+    v = on.info["fill"]["hidden_arms"][on.missing_parts[0]]
+    assert v["half_width_ratio"] >= p.hidden_arm_min_half_width_ratio, v
+    assert not v["recovered"] and "side of the arm found" in v["reason"], v
+    assert np.array_equal(off.labels, on.labels)
 
 
 def test_no_left_axis_no_recovery(hidden):
