@@ -17,19 +17,22 @@ rule (the shoulders) and a ``side``, once the subject's left axis is known:
   chord (``S`` the registration's stature);
 * **lateral offsets** are taken across the trunk's curve at each node's
   height, towards the arm's side;
-* the **gate**: the band's lateral extent (``hidden_arm_edge_quantile`` of the
-  offsets) must exceed ``hidden_arm_min_half_width_ratio * S``, wider than a
-  trunk without arms at its sides;
+* the **gates**: the band's lateral edge (``hidden_arm_edge_quantile`` of
+  the offsets) must lie at least ``hidden_arm_min_half_width_ratio * S``
+  out, wider than a trunk without arms at its sides, and, where the other
+  arm of the pair was found, ``hidden_arm_min_excess_ratio * S`` farther out
+  than the edge on that other side (the trunk's own half-width there);
 * the **slab**: nodes of the band farther out than that edge minus the arm's
   width (``hidden_arm_width_scale`` times the model's arm diameter, ``2 *
   sqrt(2) * thickness.median_ratio * S``) become the arm's;
-* the **skeleton** is a straight prior: from the shoulder along the slab's
-  principal direction (down the trunk), the wrist ``extend_ratio * S`` of
-  the part's ``along`` joint rule away, the elbow at the bend rule's
-  ``fraction`` of that; joints are placed there.
+* with ``hidden_arm_joints``, a straight prior **skeleton**: from the
+  shoulder along the slab's principal direction (down the trunk), the wrist
+  ``extend_ratio * S`` of the part's ``along`` joint rule away, the elbow at
+  the bend rule's ``fraction`` of that; joints are placed there.
 
-Labels, skeleton and joints change; the candidate (Eq. 1) does not, and the
-part stays in ``Registration.missing_parts`` (no chain plays it).
+Labels (and, with ``hidden_arm_joints``, skeleton and joints) change; the
+candidate (Eq. 1) does not, and the part stays in
+``Registration.missing_parts`` (no chain plays it).
 """
 
 from __future__ import annotations
