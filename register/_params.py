@@ -492,7 +492,8 @@ class RegisterParams:
     arms_at_sides s1-s3 and 0.109-0.118 on bow s2-s4 (the arms there, 77-100 %
     of the slab's nodes), 0.072-0.097 on hand_on_head (the arm on the head,
     6-8 %). 0.09 also recovers arms_crossed s1 (+2.8 points) but costs
-    hand_on_head s1 / s2 3.3 / 2.6 points and hand_on_knee s3 1.9."""
+    sit s4 3.2 points and noisy sit s3 2.8 (without the next gate also
+    hand_on_head s1 / s2 3.3 / 2.6)."""
 
     hidden_arm_min_excess_ratio: float = 0.005
     """... and, where the other arm of the pair was found (its chain, so its
@@ -508,8 +509,10 @@ class RegisterParams:
     thickness.median_ratio * S``) of the edge become the arm's: the arm's outer
     half, where the slab is the arm's and not the torso's side. Standard
     suite, arms_at_sides s1: 1.0 -> 40 % of the relabelled nodes are arm
-    (and the registration stays wrong), 0.5 -> 80 % (correct); 0.6: all
-    84.99 / 72 with the width gate at 0.105, 0.4: like 0.5 within 0.1 points."""
+    (the registration stays wrong), 0.5 -> 80 % (correct). All, strict
+    accuracy % / correct %: 1.0 84.77 / 72 (arms_at_sides s1 -10 points
+    against 0.5), 0.6 85.19 / 78, 0.5 85.17 / 78; held out 82.87 / 65, 83.32
+    / 70, 83.34 / 70."""
 
     hidden_arm_joints: bool = False
     """... a recovered arm also gets a straight prior skeleton and its joints:
@@ -520,7 +523,8 @@ class RegisterParams:
     elbow / wrist 22-100 mm), far off where the arm does not (arms crossed,
     hand on the knee, crouching: wrists 140-590 mm), and joints that were
     missing do not count in the medians: on, the standard suite's joint
-    median 28.0 -> 29.8 mm (p90 116.5 -> 121.8), noisy 36.4 -> 45.7."""
+    median 28.0 -> 29.8 mm (p90 116.5 -> 120.6), noisy 36.4 -> 45.7; held
+    out 26.2 -> 27.4 (p90 121.3 -> 130.7)."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
