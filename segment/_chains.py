@@ -34,3 +34,35 @@ def grown_type1_chains(segid: np.ndarray, site: np.ndarray, types, n_grown: int,
         if nodes.size < min_nodes:
             continue
         yield c, nodes[np.argsort(site[nodes], kind="stable")]
+
+
+def end_axis(X: np.ndarray, order: np.ndarray, frac: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The end zone of a chain and the axis out of it.
+
+    Parameters
+    ----------
+    X : (n, 3) float64
+        Grid indices of all nodes.
+    order : (m,) int
+        The chain's nodes ordered towards the end measured.
+    frac : float
+        The end zone is the last ``frac`` of ``order``; the axis is fitted to the last ``2 frac``.
+
+    Returns
+    -------
+    end, win : int arrays
+        The end zone's nodes and the axis window's.
+    axis : (3,) float64
+        Unit principal axis of the window, pointing out of the end (from the window's first half to the end
+        zone).
+    centre : (3,) float64
+        The end zone's centroid (grid units).
+    """
+    m = order.size
+    end = order[int((1 - frac) * m):]
+    back = order[int((1 - 2 * frac) * m): int((1 - frac) * m)]
+    win = order[int((1 - 2 * frac) * m):]
+    a = np.linalg.svd(X[win] - X[win].mean(axis=0), full_matrices=False)[2][0]
+    if (X[end].mean(axis=0) - X[back].mean(axis=0)) @ a < 0:
+        a = -a
+    return end, win, a, X[end].mean(axis=0)

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._chains import end_axis
+
 __all__: list[str] = []
 
 
@@ -41,14 +43,7 @@ def ahead_fraction(occ, lo, X, order, frac: float, r: float, length: float) -> f
     r, length : float
         Cylinder radius and length, node spacings.
     """
-    m = order.size
-    end = order[int((1 - frac) * m):]
-    back = order[int((1 - 2 * frac) * m): int((1 - frac) * m)]
-    win = order[int((1 - 2 * frac) * m):]
-    a = np.linalg.svd(X[win] - X[win].mean(axis=0), full_matrices=False)[2][0]
-    if (X[end].mean(axis=0) - X[back].mean(axis=0)) @ a < 0:
-        a = -a
-    o0 = X[end].mean(axis=0)
+    _, _, a, o0 = end_axis(X, order, frac)
     s0 = float(((X[order] - o0) @ a).max())
     e1 = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)

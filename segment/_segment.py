@@ -12,6 +12,7 @@ import scipy.sparse as sp
 from capture import EigenbodyError
 
 from ._bend import continue_bent_chains, start_cluster_size
+from ._chains import end_axis
 from ._contact import chains_across_contacts, chains_split_by, cut_contacts, split_clasped_chains
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
@@ -1331,17 +1332,11 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
     for c, order, sgn in _chain_ends(segid, site, types, n_grown, p.extend_type2_chains):
         if only is not None and c != only:
             continue
-        m = order.size
-        end = order[int((1 - frac) * m):]
-        back = order[int((1 - 2 * frac) * m): int((1 - frac) * m)]
+        end = order[int((1 - frac) * order.size):]
         r = float(np.percentile(depth[end], p.extend_radius_percentile))
         if r > p.extend_max_radius_fraction * dmax:
             continue
-        win = order[int((1 - 2 * frac) * m):]
-        a = np.linalg.svd(X[win] - X[win].mean(axis=0), full_matrices=False)[2][0]
-        if (X[end].mean(axis=0) - X[back].mean(axis=0)) @ a < 0:
-            a = -a
-        o0 = X[end].mean(axis=0)
+        end, win, a, o0 = end_axis(X, order, frac)
         s0 = float(((X[end] - o0) @ a).max())
         # site value per grid unit along the axis near the end (the chain's own t scale)
         sw = (X[win] - o0) @ a
