@@ -94,6 +94,12 @@ class SegmentParams:
     """Recompute the principal direction when the spline's end tangent leaves it by this angle."""
     start_norm_fraction: float = 0.3
     """Starts are nodes of largest eigenspace norm; stop when the best left is below this fraction of the largest."""
+    start_norm_fallback_rank: float = 2.0
+    """When a round grows no chain at all because the start-norm gate stopped it, measure the gate again against
+    the norm of the node at rank this x N0 instead of the largest (0 = off). A localised eigenmode (a loosely
+    attached blob: held-out t_pose s7's carve, one foot, 80 % of the 6th eigenvector's energy in 50 nodes) holds
+    the largest norms, no start there is 1-D, and every limb end lies below 0.3 of it: the frame was not
+    segmented. Only segmentations that grew nothing change."""
     max_attempts: int = 40
     """Give up a round after this many start clusters (kept or rejected)."""
     type2_min_fraction: float = 0.25
@@ -617,6 +623,9 @@ class SegmentParams:
             raise EigenbodyError(
                 f"SegmentParams.junction_trunk_model: expected 'depth' or 'crease', got {self.junction_trunk_model!r}"
             )
+        if self.start_norm_fallback_rank < 0:
+            raise EigenbodyError(
+                f"SegmentParams.start_norm_fallback_rank: expected >= 0, got {self.start_norm_fallback_rank}")
         if self.strand_max_degree < 0:
             raise EigenbodyError(f"SegmentParams.strand_max_degree: expected >= 0, got {self.strand_max_degree}")
         if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,

@@ -186,7 +186,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         info["contact_edges"] = int(len(cut_pairs))
     Y = _fill_embedding(W, core, Yc, n)
     for rnd in range(p.max_rounds):
-        chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n)
+        chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n, norm_fallback=rnd == 0)
         across = chains_across_contacts(chains, cut_pairs, core.size) if rnd == 0 and wide_later else []
         if across:
             # a chain grew across a cut contact: the contact is wider than its cut edges. Cut it with its
@@ -197,7 +197,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
                 Z = Yc * np.sqrt(core.size)
                 Y = _fill_embedding(W, core, Yc, n)
                 info["contact_edges_wide"] = int(len(cut_pairs))
-                chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n)
+                chains, reason, attempts = grow_chains(Z, p, Wr, n_ref=n, norm_fallback=True)
         info.setdefault("attempts", []).append(attempts)
         if p.bend_chains:
             # a chain stopped at a bend is grown on from its end (departure R)

@@ -436,7 +436,8 @@ def _chain_spread(Z, nodes, t, p: SegmentParams) -> float:
 
 
 def grow_chains(
-    Z: np.ndarray, params: SegmentParams, W=None, progress=None, n_ref: int | None = None
+    Z: np.ndarray, params: SegmentParams, W=None, progress=None, n_ref: int | None = None,
+    norm_fallback: bool = False,
 ) -> tuple[list[GrownChain], str, list]:
     """Grow chains until few nodes are left or no 1-D start cluster is found.
 
@@ -450,6 +451,10 @@ def grow_chains(
     progress : callable(n_chains, n_free), optional
     n_ref : int, optional
         Node count that the size thresholds refer to (default n).
+    norm_fallback : bool
+        When no chain is grown because the start-norm gate stops growing, measure the gate again against
+        the norm at rank ``start_norm_fallback_rank * N0`` (``SegmentParams.start_norm_fallback_rank``; the
+        segmentation's first round only).
 
     Returns
     -------
@@ -469,6 +474,8 @@ def grow_chains(
     chains: list[GrownChain] = []
     norms = np.linalg.norm(Z, axis=1)
     norm_max = float(norms.max()) if n else 0.0
+    fell_back = False
+    fallback_note = ""
     reason = ""
     attempts: list = []  # (start node, linearity, chain size, spread) of every start tried
     while True:
@@ -487,6 +494,15 @@ def grow_chains(
             break
         x0 = int(cand[np.argmax(norms[cand])])
         if norms[x0] < p.start_norm_fraction * norm_max:
+            k = int(round(p.start_norm_fallback_rank * n0))
+            if norm_fallback and not chains and not fell_back and 0 < k < n:
+                # nothing grown: a localised mode's few nodes may hold the largest norms; measure the gate
+                # against the norm at rank k instead
+                fell_back = True
+                norm_max = float(np.sort(norms)[::-1][k])
+                fallback_note = (f"norm reference lowered to the norm at rank {k} (no chain grown against the "
+                                 f"largest norm, {float(norms.max()):.3g}); ")
+                continue
             reason = f"no start node with a strong 1-D structure left (norm below {p.start_norm_fraction} of the largest)"
             break
         if len(attempts) >= p.max_attempts:
@@ -548,4 +564,4 @@ def grow_chains(
         chains.append(rec)
         if progress is not None:
             progress(len(chains), int(free.sum()))
-    return chains, reason, attempts
+    return chains, fallback_note + reason, attempts

@@ -213,7 +213,17 @@ def test_one_voxel_strand_is_left_out_of_the_eigenmap(shapes):
     assert all(t[3] >= 0.95 for t in table if t[2] in LIMBS), table
     # the strand's nodes within leftover_max_hops (3) of a segment join it; the rest stay unassigned
     assert np.array_equal(seg.segment_id[-12:] >= 0, np.arange(12) < 3)
-    assert not segment_nodes(idx2, idx2 * 0.02, SegmentParams(strand_max_degree=0)).ok
+    assert not segment_nodes(idx2, idx2 * 0.02, SegmentParams(strand_max_degree=0, start_norm_fallback_rank=0)).ok
+    # the start-norm fallback is a second defence against a localised mode: with the strand in the eigenmap, no
+    # chain grows against the largest norm (the strand's); measured against the norm at rank 2 N0 the body's
+    # chains do: one per part, head and arms pure, but the strand's mode still bends one leg into the trunk
+    # (measured 5:0.63(1915)), so the strand removal (J) stays the fix
+    kept = segment_nodes(idx2, idx2 * 0.02, SegmentParams(strand_max_degree=0))
+    assert kept.ok and "norm reference lowered" in kept.message, kept.message
+    held = shapes.purity_table(kept, lab2)
+    assert sorted(t[2] for t in held) == [1, 2, 3, 4, 5, 6], held
+    assert all(t[3] >= 0.95 for t in held if t[2] in (2, 3, 4)), held
+    assert min(t[3] for t in held if t[2] in (5, 6)) < min(t[3] for t in table if t[2] in (5, 6)), (held, table)
 
 
 def test_contact_edges_between_touching_rods():
