@@ -623,11 +623,10 @@ class SegmentParams:
             raise EigenbodyError(
                 f"SegmentParams.junction_trunk_model: expected 'depth' or 'crease', got {self.junction_trunk_model!r}"
             )
-        if self.start_norm_fallback_rank < 0:
-            raise EigenbodyError(
-                f"SegmentParams.start_norm_fallback_rank: expected >= 0, got {self.start_norm_fallback_rank}")
-        if self.strand_max_degree < 0:
-            raise EigenbodyError(f"SegmentParams.strand_max_degree: expected >= 0, got {self.strand_max_degree}")
+        for name in ("start_norm_fallback_rank", "strand_max_degree", "thin_part_neck_conductance",
+                     "thin_part_join_hops"):
+            if getattr(self, name) < 0:
+                raise EigenbodyError(f"SegmentParams.{name}: expected >= 0, got {getattr(self, name)}")
         if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,
                self.thin_part_fill_end_depth, self.thin_part_fill_max_added) < 0 or not 0 <= self.thin_part_fill_cos <= 1:
             raise EigenbodyError(
@@ -637,11 +636,6 @@ class SegmentParams:
                 f"{self.thin_part_fill_tube}, {self.thin_part_fill_end_depth}, {self.thin_part_fill_max_added}, "
                 f"{self.thin_part_fill_cos}"
             )
-        if self.thin_part_neck_conductance < 0:
-            raise EigenbodyError(
-                f"SegmentParams.thin_part_neck_conductance: expected >= 0, got {self.thin_part_neck_conductance}")
-        if self.thin_part_join_hops < 0:
-            raise EigenbodyError(f"SegmentParams.thin_part_join_hops: expected >= 0, got {self.thin_part_join_hops}")
         if self.side_join_voxels < 0 or not 0 <= self.side_join_end_fraction <= 0.5:
             raise EigenbodyError(
                 f"SegmentParams.side_join_voxels, side_join_end_fraction: expected >= 0 and in [0, 0.5], got "
