@@ -817,9 +817,10 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
                       if fill_info["proximal_fill_joints"] else ""))
     recovered = [k for k, v in hidden_info.items() if v["recovered"]]
     if recovered:
+        where = ("shoulder, elbow and wrist at the model's proportions" if params.hidden_arm_joints
+                 else "labels only, its joints missing")
         msg.append("arm recovered from the trunk's side: model prior, not a chain: " + ", ".join(
-            f"{k} ({hidden_info[k]['nodes']} trunk nodes relabelled; shoulder, elbow and wrist at the "
-            "model's proportions)" for k in recovered))
+            f"{k} ({hidden_info[k]['nodes']} trunk nodes relabelled; {where})" for k in recovered))
     msg.append(sides["message"])
     info.update(
         seconds=time.perf_counter() - t0, seconds_enumerate=t_enum - t0, fill=fill_info,

@@ -80,6 +80,7 @@ def test_on_recovers_both_arms_from_the_trunks_sides(hidden, joints):
     # the candidate is unchanged: no chain plays the arms
     assert set(reg.missing_parts) == {"left_arm", "right_arm"}
     assert "arm recovered from the trunk's side: model prior, not a chain" in reg.message
+    assert ("model's proportions" in reg.message) == joints and ("joints missing" in reg.message) != joints
     info = reg.info["fill"]["hidden_arms"]
     for name, k in (("left_arm", _LEFT_ARM), ("right_arm", _RIGHT_ARM)):
         assert info[name]["recovered"], info[name]
