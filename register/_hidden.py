@@ -41,13 +41,9 @@ import numpy as np
 
 from ._model import BodyModel
 from ._params import RegisterParams
+from ._shoulder import trunk_frame
 
 __all__ = ["recover_hidden_arms"]
-
-
-def _unit(v: np.ndarray) -> np.ndarray | None:
-    n = float(np.linalg.norm(v))
-    return v / n if n > 1e-9 else None
 
 
 def recover_hidden_arms(points_world: np.ndarray, labels: np.ndarray, model: BodyModel,
@@ -96,20 +92,10 @@ def recover_hidden_arms(points_world: np.ndarray, labels: np.ndarray, model: Bod
         prox = next((j for j in specs if j.trunk_lateral_ratio is not None), None)
         if prox is None or part.side not in ("left", "right"):
             continue
-        at_start = part.proximal_junction == model.root.proximal_junction
-        end, other = (root[0], root[-1]) if at_start else (root[-1], root[0])
-        up = _unit(np.asarray(end - other, np.float64))
-        lat = _unit(np.asarray(left_axis, np.float64) * (1.0 if part.side == "left" else -1.0))
-        if up is None or lat is None:
+        frame = trunk_frame(prox, model, root, jts, left_axis, S)
+        if frame is None:
             continue
-        lat = _unit(lat - float(lat @ up) * up)
-        if lat is None:
-            continue
-        anchor = np.asarray(end, np.float64)
-        a = jts.get(prox.trunk_anchor_joint) if prox.trunk_anchor_joint else None
-        if a is not None:
-            anchor = 0.5 * (anchor + np.asarray(a, np.float64))
-        shoulder = anchor + prox.trunk_up_ratio * S * up + prox.trunk_lateral_ratio * S * lat
+        shoulder, up, lat = frame
         # heights along the trunk's chord, lateral offsets across the trunk's curve at that height
         h = (pts - shoulder) @ up
         band = (out == root_id) & (h <= params.hidden_arm_top_ratio * S) \

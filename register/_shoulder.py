@@ -18,7 +18,7 @@ import numpy as np
 
 from ._model import BodyModel, JointSpec
 
-__all__ = ["trunk_point", "lateral_direction"]
+__all__ = ["trunk_point", "trunk_frame", "lateral_direction"]
 
 
 def _across(v: np.ndarray, up: np.ndarray) -> np.ndarray | None:
@@ -83,6 +83,32 @@ def trunk_point(spec: JointSpec, model: BodyModel, curve: np.ndarray, root: np.n
     starts within ``trunk_chain_radius_ratio * scale`` of that point, it is
     moved ``trunk_chain_weight`` of the way to the chain's proximal end.
     """
+    frame = trunk_frame(spec, model, root, others, left_axis, scale_m, curve, probe_fraction)
+    if frame is None:
+        return None
+    t = frame[0]
+    if spec.trunk_chain_radius_ratio is not None and \
+            np.linalg.norm(curve[0] - t) < spec.trunk_chain_radius_ratio * scale_m:
+        # the part's chain reaches the trunk point: its end says where the joint is too
+        t = spec.trunk_chain_weight * curve[0] + (1.0 - spec.trunk_chain_weight) * t
+    return t
+
+
+def trunk_frame(spec: JointSpec, model: BodyModel, root: np.ndarray, others: dict,
+                left_axis: np.ndarray | None, scale_m: float, curve: np.ndarray | None = None,
+                probe_fraction: float = 0.5) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The trunk rule's point, before any chain moves it, with its frame; or None.
+
+    Parameters as :func:`trunk_point`; ``curve`` may be None (a part no chain
+    plays) when ``left_axis`` gives the side.
+
+    Returns
+    -------
+    point, up, lateral : (3,) float64 each
+        ``anchor + trunk_up_ratio * scale * up + trunk_lateral_ratio * scale *
+        lateral`` (world metres), the root's unit chord towards the part's
+        junction, and the unit direction across it towards the part's side.
+    """
     if spec.trunk_lateral_ratio is None or root is None or len(root) < 2 or not np.isfinite(scale_m):
         return None
     part = model.part(spec.part)
@@ -97,12 +123,9 @@ def trunk_point(spec: JointSpec, model: BodyModel, curve: np.ndarray, root: np.n
     a = others.get(spec.trunk_anchor_joint) if spec.trunk_anchor_joint else None
     if a is not None:
         anchor = 0.5 * (anchor + np.asarray(a, np.float64))
+    if curve is None and (left_axis is None or part.side not in ("left", "right")):
+        return None
     lat = lateral_direction(part.side, left_axis, curve, end, up, probe_fraction)
     if lat is None:
         return None
-    t = anchor + spec.trunk_up_ratio * scale_m * up + spec.trunk_lateral_ratio * scale_m * lat
-    if spec.trunk_chain_radius_ratio is not None and \
-            np.linalg.norm(curve[0] - t) < spec.trunk_chain_radius_ratio * scale_m:
-        # the part's chain reaches the trunk point: its end says where the joint is too
-        t = spec.trunk_chain_weight * curve[0] + (1.0 - spec.trunk_chain_weight) * t
-    return t
+    return anchor + spec.trunk_up_ratio * scale_m * up + spec.trunk_lateral_ratio * scale_m * lat, up, lat
