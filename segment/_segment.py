@@ -605,7 +605,7 @@ def _fill_collinear_pieces(idx, pts, Y, W, thin, lab, nc, allowed, depth, radius
         nodes = np.concatenate([pieces[i] for i in mem])
         x = X[nodes]
         c0 = x.mean(axis=0)
-        u = np.linalg.svd(x - c0, full_matrices=False)[2][0]
+        u = axis(nodes)[0]
         site = np.full(idx.shape[0], np.nan)
         site[nodes] = (x - c0) @ u
         sg = _make_segment(0, 1, nodes, site, pts, Y, p)
