@@ -38,6 +38,8 @@ purity of each chain against synth's labels.
     python benchmarks/bench_segment.py --baseline-max 60000   # no 200k baselines (~5 min)
     python benchmarks/bench_segment.py --quick    # 20k and 60k only, fewer poses
     python benchmarks/bench_segment.py --open-cases [--set contact_edge_ratio=0 merge_broken_chains=False]
+    python benchmarks/bench_segment.py --open-cases --offset-m 0.01 0.01 0.01   # the body off the lattice's mirror plane
+    python benchmarks/bench_segment.py --lattices [--set ...]   # the open cases on seven lattices, a row each (~3 min)
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
     python benchmarks/bench_segment.py --quick --sizes --body-voxel-m 0.0144   # bodies at 1.44 cm (~20k voxels), no eigen table
     python benchmarks/bench_segment.py --residual-plot docs/segment/lobpcg_residuals_60k.png   # LOBPCG residuals
@@ -439,8 +441,15 @@ def contact_study(folder: str | None) -> None:
                              title=f"arms_at_sides, {name}: thin voxels (radius 7 cm) in colour, others grey")
 
 
-def open_cases(overrides: dict) -> None:
-    """Every open pose x (default subject, random_subject 1-3) at 2 cm: chains, purity per part, time."""
+def open_cases(overrides: dict, voxel_size_m: float = 0.02, position_m=(0.0, 0.0, 0.0), heading_deg: float = 0.0,
+               verbose: bool = True) -> dict:
+    """Every open pose x (default subject, random_subject 1-3): chains, purity per part, time.
+
+    The body is posed at ``position_m`` (metres) turned by ``heading_deg`` and voxelised at ``voxel_size_m``
+    on ``synth.voxelize_body``'s lattice (aligned with multiples of the voxel size): at the default position
+    the lattice is mirror-symmetric about the body's sagittal plane, which no real capture is. Returns the
+    counts printed on the last lines (``"six"``, ``"passing"`` per trunk floor).
+    """
     import synth
 
     p = SegmentParams(**overrides)
@@ -450,13 +459,16 @@ def open_cases(overrides: dict) -> None:
     n_six, times = 0, []
     floors = (0.87, 0.90, 0.93, 0.95)
     passing = dict.fromkeys(floors, 0)  # test_open_pose_gives_six_pure_chains' purity checks, trunk at each floor
-    print(f"open poses x subjects at 2 cm, overrides {overrides or 'none'}; label:purity(size) per chain")
+    say = print if verbose else (lambda *a, **k: None)
+    say(f"open poses x subjects at {100 * voxel_size_m:g} cm, body at {tuple(position_m)} m turned {heading_deg:g} deg,"
+        f" overrides {overrides or 'none'}; label:purity(size) per chain")
     for sub in (None, 1, 2, 3):
         subj = synth.default_subject() if sub is None else synth.random_subject(sub)
         for pose in poses:
-            origin, occ, lab = synth.voxelize_body(synth.pose_body(subj, pose), 0.02)
+            body = synth.pose_body(subj, pose, position_m=tuple(position_m), heading_deg=heading_deg)
+            origin, occ, lab = synth.voxelize_body(body, voxel_size_m)
             idx = np.argwhere(occ).astype(np.int64)
-            seg, t = timed(segment_nodes, idx, origin + 0.02 * idx, p)
+            seg, t = timed(segment_nodes, idx, origin + voxel_size_m * idx, p)
             times.append(t)
             pur = _purities(seg, lab[occ])
             six = sorted(q[0] for q in pur) == [1, 2, 3, 4, 5, 6]
@@ -466,12 +478,39 @@ def open_cases(overrides: dict) -> None:
                 passing[f] += limbs_pure and all(q[1] >= f for q in pur if q[0] == 1)
             for q in pur:
                 per[q[0]].append(q[1])
-            print(f"{pose:>9} {'default' if sub is None else sub:>7} {'six' if six else len(pur):>4} {t:5.2f}s  "
-                  + " ".join(f"{q[0]}:{q[1]:.2f}({q[2]})" for q in pur), flush=True)
-    print(f"one chain per part: {n_six}/{len(times)}; whole segmentation {max(times):.2f} s at most")
-    print("six chains, limbs >= 0.95 and the trunk >= " + " / ".join(f"{f:.2f}" for f in floors) + ": "
-          + " / ".join(str(passing[f]) for f in floors) + f" of {len(times)}")
-    print("  ".join(f"{names[k]} min {min(v):.3f} mean {np.mean(v):.3f}" for k, v in per.items() if v))
+            say(f"{pose:>9} {'default' if sub is None else sub:>7} {'six' if six else len(pur):>4} {t:5.2f}s  "
+                + " ".join(f"{q[0]}:{q[1]:.2f}({q[2]})" for q in pur), flush=True)
+    say(f"one chain per part: {n_six}/{len(times)}; whole segmentation {max(times):.2f} s at most")
+    say("six chains, limbs >= 0.95 and the trunk >= " + " / ".join(f"{f:.2f}" for f in floors) + ": "
+        + " / ".join(str(passing[f]) for f in floors) + f" of {len(times)}")
+    say("  ".join(f"{names[k]} min {min(v):.3f} mean {np.mean(v):.3f}" for k, v in per.items() if v))
+    return {"six": n_six, "passing": passing, "n": len(times),
+            "trunk_mean": float(np.mean(per[1])) if per[1] else float("nan")}
+
+
+# --lattices: the open cases on lattices other than the aligned one the defaults were measured on
+LATTICES = (
+    ("aligned, 2 cm", 0.02, (0.0, 0.0, 0.0), 0.0),
+    ("shifted (1, 1, 1) cm", 0.02, (0.01, 0.01, 0.01), 0.0),
+    ("shifted (0.5, 1.3, 0.7) cm", 0.02, (0.005, 0.013, 0.007), 0.0),
+    ("shifted (1.7, 0.4, 1.1) cm", 0.02, (0.017, 0.004, 0.011), 0.0),
+    ("turned 20 deg", 0.02, (0.0, 0.0, 0.0), 20.0),
+    ("aligned, 1.44 cm", 0.0144, (0.0, 0.0, 0.0), 0.0),
+    ("aligned, 2.5 cm", 0.025, (0.0, 0.0, 0.0), 0.0),
+)
+
+
+def lattice_study(overrides: dict) -> None:
+    """``open_cases`` on every lattice of ``LATTICES``: one summary row each."""
+    floors = (0.87, 0.90, 0.93, 0.95)
+    print(f"open cases (6 poses x 4 subjects) per lattice, overrides {overrides or 'none'}")
+    print("| lattice | one chain per part | passing at trunk " + " / ".join(f"{f:.2f}" for f in floors)
+          + " | trunk mean |")
+    print("|---|---|---|---|")
+    for name, vs, pos, head in LATTICES:
+        r = open_cases(overrides, vs, pos, head, verbose=False)
+        print(f"| {name} | {r['six']} / {r['n']} | " + " / ".join(str(int(r["passing"][f])) for f in floors)
+              + f" | {r['trunk_mean']:.3f} |", flush=True)
 
 
 # --tolerance-study: candidate (solver, residual_tol) settings, each written out in full (both
@@ -731,7 +770,13 @@ def main(argv=None) -> int:
     ap.add_argument("--open-cases", action="store_true",
                     help="every open pose x default and random subjects 1-3: chains and purity per part")
     ap.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE",
-                    help="SegmentParams overrides for --open-cases (e.g. contact_edge_ratio=0)")
+                    help="SegmentParams overrides for --open-cases and --lattices (e.g. contact_edge_ratio=0)")
+    ap.add_argument("--voxel-m", type=float, default=0.02, help="--open-cases: voxel size, metres")
+    ap.add_argument("--offset-m", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"),
+                    help="--open-cases: the body's position, metres (0 0 0: the lattice is mirror-symmetric about it)")
+    ap.add_argument("--heading-deg", type=float, default=0.0, help="--open-cases: the body's heading, degrees")
+    ap.add_argument("--lattices", action="store_true",
+                    help="the open cases on seven lattices (aligned, shifted, turned, 1.44 and 2.5 cm): a row each")
     ap.add_argument("--tolerance-study", action="store_true",
                     help="segmentations at candidate residual_tol / LOBPCG settings against converged ones, and"
                          " their times: 38 bodies, 10 settings each, then an A/B of the former and current default with"
@@ -747,7 +792,13 @@ def main(argv=None) -> int:
     if args.open_cases:
         import ast
 
-        open_cases({k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in args.set)})
+        open_cases({k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in args.set)}, args.voxel_m,
+                   tuple(args.offset_m), args.heading_deg)
+        return 0
+    if args.lattices:
+        import ast
+
+        lattice_study({k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in args.set)})
         return 0
     if args.contact is not None:
         contact_study(args.contact or None)
