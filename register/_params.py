@@ -526,6 +526,51 @@ class RegisterParams:
     median 28.0 -> 29.8 mm (p90 116.5 -> 120.6), noisy 36.4 -> 45.7; held
     out 26.2 -> 27.4 (p90 121.3 -> 130.7)."""
 
+    raised_arms: bool = True
+    """An arm raised onto the head, recovered from the head's side
+    (``register._raised``, a departure from the paper). With one hand on the
+    head the arm, head and neck form a loop; segmentation grows no chain for
+    the arm, register takes the loop's free-end piece as the head and the arm
+    is missing, its voxels labelled head. On: a missing arm (a part whose
+    proximal joint has a ``trunk_lateral_ratio`` rule) takes the head-labelled
+    nodes above the shoulders that lie more than a head's width towards its
+    side, where the head part is far wider than a head (the gates below).
+    Labels only: no skeleton or joints, the part stays in ``missing_parts``,
+    and the message says "arm recovered from the head's side: model prior,
+    not a chain". Figures: see ``raised_arm_min_width_ratio``."""
+
+    raised_arm_min_height_ratio: float = 0.10
+    """... the head-labelled nodes looked at lie at least this far (stature
+    ratio) above the trunk rule's shoulder point, along the trunk's chord:
+    above the shoulders, so that a head chain that runs into the chest is not
+    measured at the shoulders' width (standard carves arms_crossed s4,
+    arms_at_sides s4, hands_clasped s2: head-node width 0.175-0.209 from 0.04,
+    0.076-0.079 from 0.10). 0.08: hand_on_head s3 (child) -2.6 points against
+    off (its head piece holds trunk and left-arm nodes up to 0.12)."""
+
+    raised_arm_min_width_ratio: float = 0.17
+    """... the arm is recovered only where those nodes' lateral width (the
+    ``hidden_arm_edge_quantile`` of their offsets across the body minus the
+    opposite quantile) is at least this (stature ratio), on the arm's side of
+    their median. Standard suite, every registration with an arm missing
+    (36 arms in 23 cases): plain heads 0.062-0.120 (the widest noisy sit s3),
+    hand_on_head s1-s3 carves 0.208 / 0.214 / 0.265 (the model's head is
+    ``2 sqrt 2 * 0.026 = 0.074`` wide); 0.15 gives the same results. Standard
+    suite end to end on cached segmentations (``benchmarks/rerun_register.py
+    run``), off -> on, strict label accuracy % / registrations correct %:
+    contact 82.22 / 54 -> 82.55 / 62, all 85.17 / 78 -> 85.27 / 80;
+    hand_on_head s1 0.821 -> 0.845 and s2 0.832 -> 0.870 (both now correct),
+    s3 0.717 -> 0.734; no other case changes; joints unchanged (figures and
+    commands: /work/notes/crossed_doc.md)."""
+
+    raised_arm_head_width_ratio: float = 0.12
+    """... and the nodes farther towards the arm's side than the head's far
+    edge (the opposite quantile) plus this (stature ratio) become the arm's:
+    1.6 model head widths. hand_on_head carves s1 / s2 / s3: 302 / 225 / 123
+    nodes relabelled, 301 / 217 / 75 of them arm. 0.10: s3 0.711 (-0.6
+    points against off, 0.734 here), s1 / s2 +0.4 / 0.0 points; 0.08: s3
+    0.686."""
+
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)

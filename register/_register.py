@@ -45,6 +45,7 @@ from ._joints import joint_scale as joint_scale_of
 from ._labels import _spacing, fill_labels, proximal_fill
 from ._model import BodyModel, default_body_model
 from ._params import RegisterParams
+from ._raised import recover_raised_arms
 from ._records import Candidate, Registration
 from ._refine import refine_junction_labels
 from ._sides import decide_sides
@@ -773,6 +774,11 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
     labels, skel, joints, hidden_info = recover_hidden_arms(pts, labels, model, skel, joints, missing,
                                                             sides["left"], stature, params)
     fill_info["hidden_arms"] = hidden_info
+    labels, raised_info = recover_raised_arms(
+        pts, labels, model, skel, joints,
+        tuple(k for k in missing if not hidden_info.get(k, {}).get("recovered")), sides["left"],
+        stature, params)
+    fill_info["raised_arms"] = raised_info
     merged = {k: v for k, v in best.terms["parts"].items() if len(v["segments"]) > 1}
     leftover = sorted(best.terms["leftover"])
     msg = [f"registered {len(best.assignment)}/{len(model.parts)} parts of {model.name!r} from "
@@ -821,6 +827,11 @@ def register(segmentation: Segmentation, model: BodyModel | None = None,
                  else "labels only, its joints missing")
         msg.append("arm recovered from the trunk's side: model prior, not a chain: " + ", ".join(
             f"{k} ({hidden_info[k]['nodes']} trunk nodes relabelled; {where})" for k in recovered))
+    raised = [k for k, v in raised_info.items() if v["recovered"]]
+    if raised:
+        msg.append("arm recovered from the head's side (raised onto the head): model prior, not a "
+                   "chain: " + ", ".join(f"{k} ({raised_info[k]['nodes']} head nodes relabelled; "
+                                         "labels only, its joints missing)" for k in raised))
     msg.append(sides["message"])
     info.update(
         seconds=time.perf_counter() - t0, seconds_enumerate=t_enum - t0, fill=fill_info,
