@@ -560,7 +560,10 @@ class RegisterParams:
     run``), off -> on, strict label accuracy % / registrations correct %:
     contact 82.22 / 54 -> 82.55 / 62, all 85.17 / 78 -> 85.27 / 80;
     hand_on_head s1 0.821 -> 0.845 and s2 0.832 -> 0.870 (both now correct),
-    s3 0.717 -> 0.734; no other case changes; joints unchanged (figures and
+    s3 0.717 -> 0.734; no other case changes; joints unchanged. Held out:
+    contact 81.31 / 39 -> 81.78 / 56, all 84.63 / 72 -> 84.77 / 77,
+    hand_on_head s5-s7 now correct (+2.4 to +3.2 points; widths 0.207-0.218,
+    every other arm tried 0.067-0.082), no other case changes (figures and
     commands: /work/notes/crossed_doc.md)."""
 
     raised_arm_head_width_ratio: float = 0.12
