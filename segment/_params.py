@@ -461,6 +461,23 @@ class SegmentParams:
     shoulder_trim_max_tube_ratio: float = 1.2
     """... and only where that stretch is a straight tube: ``R`` at most this multiple of the end radius (a
     bent arm's elbow in the stretch widens it: run 3.47 / 2.0; kept: 0.92-1.1, reach_up s2 2.21 / 2.0)."""
+    continued_trim: bool = True
+    """Run U's tube test again, with ``continued_trim_margin``, on the chains departure M continued (departure
+    X, ``segment/_continued_trim.py``): M's tube, around an axis it re-estimates layer by layer, takes the
+    shoulder's voxels beside a swinging upper arm (run, random_subject(2): arm 4:0.922(320), 25 trunk voxels;
+    U's margin of one spacing keeps them). Exact voxels, 80 synth cases (24 open + 56 others): 21 change, by
+    2-26 nodes a chain; no limb less pure by more than 0.001 (hands_clasped default arm 0.908 -> 0.907);
+    limbs above 0.95 now: run s2 0.922 -> 0.958 (its strict xfail passes), hand_on_knee default leg 0.939 ->
+    0.972, hand_on_knee s2 arm 0.944 -> 0.982, kneel s2 arms 0.936 -> 0.960, hand_on_head s2 and wave s2 arm
+    0.948 -> 0.960. The cost is own voxels given back to the trunk: walk default arms 380/395 -> 370/378
+    (trunk 0.930 -> 0.924), sit s1 legs 978 -> 952 (trunk 0.785 -> 0.778), kneel s3 arms 260 -> 242 (trunk
+    0.943 -> 0.933), stand s3 arms 178 -> 167 (trunk 0.901 -> 0.895). Standard suite end to end (cached, 86
+    cases): label accuracy 85.17 -> 85.18 %, correct 78 -> 78 %, joint median 28.0 -> 28.0 mm, no case
+    changes by more than a point (on a carve the crease beside the arm is filled and M rarely continues)."""
+    continued_trim_margin: float = 0.0
+    """... a continued chain's end node is outside its tube when it lies more than this many node spacings
+    beyond the tube's largest radius ``R`` (U's ``shoulder_trim_margin`` is 1.0; at 0.5 run s2's arm is only
+    0.931)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes
@@ -624,7 +641,7 @@ class SegmentParams:
                 f"SegmentParams.junction_trunk_model: expected 'depth' or 'crease', got {self.junction_trunk_model!r}"
             )
         for name in ("start_norm_fallback_rank", "strand_max_degree", "thin_part_neck_conductance",
-                     "thin_part_join_hops"):
+                     "thin_part_join_hops", "continued_trim_margin"):
             if getattr(self, name) < 0:
                 raise EigenbodyError(f"SegmentParams.{name}: expected >= 0, got {getattr(self, name)}")
         if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,

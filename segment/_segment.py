@@ -14,6 +14,7 @@ from capture import EigenbodyError
 from ._bend import continue_bent_chains, start_cluster_size
 from ._chains import end_axis
 from ._contact import chains_across_contacts, chains_split_by, cut_contacts, split_clasped_chains
+from ._continued_trim import trim_continued_chains
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
 from ._graph import build_graph, connected_components
@@ -266,6 +267,11 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     if p.shoulder_trim:
         depth = _node_depth(idx) if depth is None else depth
         info["shoulder_trim"] = trim_to_tube(idx, W, segid, site, types, n_grown, depth, p)
+    if p.continued_trim and p.extend_chains:
+        # the chains M continued, held to their own tube without U's margin (departure X)
+        depth = _node_depth(idx) if depth is None else depth
+        info["continued_trim"] = trim_continued_chains(
+            idx, W, segid, site, types, n_grown, depth, [e[0] for e in info.get("extended_chains", [])], p)
     n_thin = 0
     radii: list = []
     if p.thin_part_radius_m > 0 or p.thin_part_radius_fraction > 0:
