@@ -478,6 +478,25 @@ class SegmentParams:
     """... a continued chain's end node is outside its tube when it lies more than this many node spacings
     beyond the tube's largest radius ``R`` (U's ``shoulder_trim_margin`` is 1.0; at 0.5 run s2's arm is only
     0.931)."""
+    bent_tube: bool = True
+    """Continue each grown chain's attached end that M did not continue along the next limb segment's own
+    3-D tube past a bend (departure Y, ``segment/_bent_tube.py``): a leg chain stopped at a bent knee (run
+    s1's shank, 579 of 1405 leg voxels; crouch, hand_on_knee) leaves the thigh in the trunk, R's fresh start
+    in eigenspace stops after one window and M follows only the chain's own axis. The free nodes within
+    ``bent_tube_ball`` end radii of the end zone give the next segment's axis (principal) and radius ``rt``
+    (90th percentile of their body depth); M's layers (thin at ``extend_thin_factor`` x ``rt``, within
+    ``bent_tube_factor`` x ``rt`` of the axis, M's stops) are appended when they reach
+    ``extend_min_length`` x ``rt``. Runs after the thin-part split, before the remainder. Figures:
+    ``/work/notes/runone_doc.md``."""
+    bent_tube_ball: float = 3.0
+    """... the next segment's axis and radius come from the free nodes within this many end radii of the
+    end zone's centroid (a knee: 188 thigh nodes at run s1)."""
+    bent_tube_max_radius_ratio: float = 1.2
+    """... only where that radius is at most this multiple of the chain's end radius (a thigh past a knee:
+    1.04-1.12; a head past the neck into the trunk 1.41-1.61, an arm's shoulder end 1.26-1.41)."""
+    bent_tube_factor: float = 1.5
+    """... nodes within this many ``rt`` of the axis are the tube (M's ``extend_tube_factor`` is 1.2: run
+    s1's thigh then gives 435 of 826 voxels, at 1.5 641)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes
@@ -641,7 +660,8 @@ class SegmentParams:
                 f"SegmentParams.junction_trunk_model: expected 'depth' or 'crease', got {self.junction_trunk_model!r}"
             )
         for name in ("start_norm_fallback_rank", "strand_max_degree", "thin_part_neck_conductance",
-                     "thin_part_join_hops", "continued_trim_margin"):
+                     "thin_part_join_hops", "continued_trim_margin", "bent_tube_ball",
+                     "bent_tube_max_radius_ratio", "bent_tube_factor"):
             if getattr(self, name) < 0:
                 raise EigenbodyError(f"SegmentParams.{name}: expected >= 0, got {getattr(self, name)}")
         if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,

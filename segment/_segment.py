@@ -12,6 +12,7 @@ import scipy.sparse as sp
 from capture import EigenbodyError
 
 from ._bend import continue_bent_chains, start_cluster_size
+from ._bent_tube import continue_bent_tubes
 from ._chains import end_axis
 from ._contact import chains_across_contacts, chains_split_by, cut_contacts, split_clasped_chains
 from ._continued_trim import trim_continued_chains
@@ -299,6 +300,12 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
                 types.append(typ)
                 n_thin += 1
     info["n_thin_part_segments"] = n_thin
+    if p.bent_tube and idx.shape[1] == 3:
+        # a chain stopped at a bend (a knee) continued along the next segment's own tube (departure Y)
+        depth = _node_depth(idx) if depth is None else depth
+        info["bent_tube"] = continue_bent_tubes(
+            idx, W, segid, site, types, n_grown, depth, [e[0] for e in info.get("extended_chains", [])], p,
+            _extend_layers, local_thin_mask)
     if p.remainder_segments:
         for nodes, t, typ in _remainder_chains(W, segid, p, n):
             segid[nodes] = len(types)

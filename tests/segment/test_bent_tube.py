@@ -1,0 +1,78 @@
+"""Departure Y (``bent_tube``, segment/_bent_tube.py, on): a chain stopped at a bend (a bent knee) is continued
+along the next segment's own 3-D tube."""
+
+import numpy as np
+import pytest
+
+from capture import EigenbodyError
+from segment import SegmentParams
+
+OFF = SegmentParams(bent_tube=False)
+NECK = SegmentParams(thin_part_neck_conductance=0.001)
+
+
+def _leg(shapes, seg, lab, part):
+    """(nodes, purity) of the chain whose majority is ``part``."""
+    size, purity = shapes.chains_by_label(seg, lab)[part]
+    return size, purity
+
+
+def test_shank_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
+    # run, random_subject(1): leg 6's chain is the shank (579 of 1405 voxels, knee bent ~75 deg); the thigh's
+    # 826 voxels stay in the trunk (0.727). Y follows the thigh's tube from the knee: 6:0.960(1424)
+    idx, pts, lab = shapes.synth_body("run", 0.02, 1)
+    off = shapes.segment_body("run", 0.02, 1, OFF)
+    on = shapes.segment_body("run", 0.02, 1)
+    n_leg = np.sum(lab == 6)
+    size, purity = _leg(shapes, off, lab, 6)
+    assert size * purity < 0.5 * n_leg, (size, purity)
+    size, purity = _leg(shapes, on, lab, 6)
+    assert purity >= 0.95 and size * purity >= 0.9 * n_leg, (size, purity)
+    assert _leg(shapes, on, lab, 1)[1] >= _leg(shapes, off, lab, 1)[1] + 0.1
+    leg_id = next(t[0] for t in shapes.purity_table(on, lab) if t[2] == 6)
+    rec = [r for r in on.info["bent_tube"] if r[0] == leg_id]
+    assert len(rec) == 1 and rec[0][3] <= SegmentParams().bent_tube_max_radius_ratio, on.info["bent_tube"]
+
+
+def test_run_s1_gives_six_pure_chains_with_the_neck_split(shapes):
+    # with the thin piece's neck split as well (F, thin_part_neck_conductance 0.001, off by default: it costs
+    # hand_on_knee s4 end to end), run s1 meets the six-chain test: arm 4:0.953(489), leg 6:0.978(1393),
+    # trunk 0.932; without Y the trunk is 0.788 and leg 5's chain has no end-graph join
+    idx, pts, lab = shapes.synth_body("run", 0.02, 1)
+    seg = shapes.segment_body("run", 0.02, 1, NECK)
+    table = shapes.purity_table(seg, lab)
+    assert len(seg.segments) == 6 and sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    assert all(t[3] >= (0.95 if t[2] != 1 else 0.89) for t in table), table
+    for s in seg.segments:
+        if np.bincount(lab[s.nodes]).argmax() != 1:
+            assert s.seg_type == 1
+            assert any(s.segment_id in (c.a.segment_id, c.b.segment_id) for c in seg.end_graph.connections)
+    off = shapes.segment_body("run", 0.02, 1, SegmentParams(thin_part_neck_conductance=0.001, bent_tube=False))
+    assert shapes.chains_by_label(off, lab)[1][1] < 0.89
+
+
+def test_folded_legs_by_a_hand_on_the_knee_are_grown_up_the_thigh(shapes):
+    # hand_on_knee, random_subject(3): both leg chains stop at the knee (289 and 680 of ~800 voxels); Y grows
+    # both up the thigh (5:0.979(716), 6:0.991(787)), trunk 0.768 -> 0.893
+    idx, pts, lab = shapes.synth_body("hand_on_knee", 0.02, 3)
+    off = shapes.segment_body("hand_on_knee", 0.02, 3, OFF)
+    on = shapes.segment_body("hand_on_knee", 0.02, 3)
+    for part in (5, 6):
+        s_off, p_off = _leg(shapes, off, lab, part)
+        s_on, p_on = _leg(shapes, on, lab, part)
+        assert p_on >= 0.95 and s_on * p_on > s_off * p_off + 80, (part, s_off, p_off, s_on, p_on)
+    assert _leg(shapes, on, lab, 1)[1] >= _leg(shapes, off, lab, 1)[1] + 0.05
+
+
+def test_straight_limbs_are_left_alone(shapes):
+    # T pose: every chain's attached end meets the trunk, thicker than the chain (or no tube long enough)
+    on = shapes.segment_body("t_pose", 0.02, None)
+    off = shapes.segment_body("t_pose", 0.02, None, OFF)
+    assert on.info["bent_tube"] == []
+    assert np.array_equal(on.segment_id, off.segment_id)
+
+
+@pytest.mark.parametrize("field", ["bent_tube_ball", "bent_tube_max_radius_ratio", "bent_tube_factor"])
+def test_negative_fields_are_refused(field):
+    with pytest.raises(EigenbodyError, match=field):
+        SegmentParams(**{field: -1.0})
