@@ -478,16 +478,23 @@ class SegmentParams:
     """... a continued chain's end node is outside its tube when it lies more than this many node spacings
     beyond the tube's largest radius ``R`` (U's ``shoulder_trim_margin`` is 1.0; at 0.5 run s2's arm is only
     0.931)."""
-    bent_tube: bool = True
-    """Continue each grown chain's attached end that M did not continue along the next limb segment's own
+    bent_tube: bool = False
+    """Off: it costs the standard suite end to end (below). Continue each grown chain's attached end that M did not continue along the next limb segment's own
     3-D tube past a bend (departure Y, ``segment/_bent_tube.py``): a leg chain stopped at a bent knee (run
     s1's shank, 579 of 1405 leg voxels; crouch, hand_on_knee) leaves the thigh in the trunk, R's fresh start
     in eigenspace stops after one window and M follows only the chain's own axis. The free nodes within
     ``bent_tube_ball`` end radii of the end zone give the next segment's axis (principal) and radius ``rt``
     (90th percentile of their body depth); M's layers (thin at ``extend_thin_factor`` x ``rt``, within
     ``bent_tube_factor`` x ``rt`` of the axis, M's stops) are appended when they reach
-    ``extend_min_length`` x ``rt``. Runs after the thin-part split, before the remainder. Figures:
-    ``/work/notes/runone_doc.md``."""
+    ``extend_min_length`` x ``rt``. Runs after the thin-part split, before the remainder. Exact voxels, 80
+    synth cases: 4 change, legs only, all better: run s1 leg 6 579 -> 1424 voxels (0.960; trunk 0.727 ->
+    0.849, still 5 chains: with ``thin_part_neck_conductance`` 0.001 as well six pure chains, trunk 0.932),
+    crouch s1 legs 478 -> 751 (trunk 0.651 -> 0.706), hand_on_knee s2 legs 281/724 -> 625/833 (0.682 ->
+    0.776), hand_on_knee s3 289/680 -> 716/787 (0.768 -> 0.893). Standard suite end to end (cached, 86
+    cases): label accuracy 85.18 -> 84.49 %, correct 78 -> 74 %: on carves it continues an arm into the
+    trunk (noisy walk s3, 240 trunk voxels, -15 points), a leg into the other leg (sit s1, -6), a head into
+    the arm (hands_on_hips s3), and even pure thigh continuations cost register (hand_on_knee s2: 319 leg
+    voxels added, 0.729 -> 0.569, no longer correct; run s4 -7). Figures: ``/work/notes/runone_doc.md``."""
     bent_tube_ball: float = 3.0
     """... the next segment's axis and radius come from the free nodes within this many end radii of the
     end zone's centroid (a knee: 188 thigh nodes at run s1)."""

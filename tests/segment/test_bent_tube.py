@@ -1,5 +1,5 @@
-"""Departure Y (``bent_tube``, segment/_bent_tube.py, on): a chain stopped at a bend (a bent knee) is continued
-along the next segment's own 3-D tube."""
+"""Departure Y (``bent_tube``, segment/_bent_tube.py, off by default: it costs the standard suite end to end): a
+chain stopped at a bend (a bent knee) is continued along the next segment's own 3-D tube."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,8 @@ from capture import EigenbodyError
 from segment import SegmentParams
 
 OFF = SegmentParams(bent_tube=False)
-NECK = SegmentParams(thin_part_neck_conductance=0.001)
+ON = SegmentParams(bent_tube=True)
+NECK = SegmentParams(thin_part_neck_conductance=0.001, bent_tube=True)
 
 
 def _leg(shapes, seg, lab, part):
@@ -18,11 +19,12 @@ def _leg(shapes, seg, lab, part):
 
 
 def test_shank_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
+    assert not SegmentParams().bent_tube  # off by default (docstring: the standard suite end to end)
     # run, random_subject(1): leg 6's chain is the shank (579 of 1405 voxels, knee bent ~75 deg); the thigh's
     # 826 voxels stay in the trunk (0.727). Y follows the thigh's tube from the knee: 6:0.960(1424)
     idx, pts, lab = shapes.synth_body("run", 0.02, 1)
     off = shapes.segment_body("run", 0.02, 1, OFF)
-    on = shapes.segment_body("run", 0.02, 1)
+    on = shapes.segment_body("run", 0.02, 1, ON)
     n_leg = np.sum(lab == 6)
     size, purity = _leg(shapes, off, lab, 6)
     assert size * purity < 0.5 * n_leg, (size, purity)
@@ -56,7 +58,7 @@ def test_folded_legs_by_a_hand_on_the_knee_are_grown_up_the_thigh(shapes):
     # both up the thigh (5:0.979(716), 6:0.991(787)), trunk 0.768 -> 0.893
     idx, pts, lab = shapes.synth_body("hand_on_knee", 0.02, 3)
     off = shapes.segment_body("hand_on_knee", 0.02, 3, OFF)
-    on = shapes.segment_body("hand_on_knee", 0.02, 3)
+    on = shapes.segment_body("hand_on_knee", 0.02, 3, ON)
     for part in (5, 6):
         s_off, p_off = _leg(shapes, off, lab, part)
         s_on, p_on = _leg(shapes, on, lab, part)
@@ -66,7 +68,7 @@ def test_folded_legs_by_a_hand_on_the_knee_are_grown_up_the_thigh(shapes):
 
 def test_straight_limbs_are_left_alone(shapes):
     # T pose: every chain's attached end meets the trunk, thicker than the chain (or no tube long enough)
-    on = shapes.segment_body("t_pose", 0.02, None)
+    on = shapes.segment_body("t_pose", 0.02, None, ON)
     off = shapes.segment_body("t_pose", 0.02, None, OFF)
     assert on.info["bent_tube"] == []
     assert np.array_equal(on.segment_id, off.segment_id)
