@@ -10,7 +10,7 @@ those: a chain as grown has its own end test), U's tube test is run again with `
 (0 by default: every node beyond the tube's largest radius ``R`` near the end goes back to the remainder).
 The shape does not tell those trunk voxels from the arm voxels the same test gives back elsewhere (a
 continued arm's top where it widens into the shoulder, walk: 10-17 arm voxels an arm): the rule trades a
-little trunk purity for limb purity (docs in ``/work/notes/runone_doc.md``).
+little trunk purity for limb purity (figures: ``SegmentParams.continued_trim``, docs/segment.md X).
 """
 
 from __future__ import annotations

@@ -494,7 +494,7 @@ class SegmentParams:
     cases): label accuracy 85.18 -> 84.49 %, correct 78 -> 74 %: on carves it continues an arm into the
     trunk (noisy walk s3, 240 trunk voxels, -15 points), a leg into the other leg (sit s1, -6), a head into
     the arm (hands_on_hips s3), and even pure thigh continuations cost register (hand_on_knee s2: 319 leg
-    voxels added, 0.729 -> 0.569, no longer correct; run s4 -7). Figures: ``/work/notes/runone_doc.md``."""
+    voxels added, 0.729 -> 0.569, no longer correct; run s4 -7). Figures: docs/segment.md, departure Y."""
     bent_tube_ball: float = 3.0
     """... the next segment's axis and radius come from the free nodes within this many end radii of the
     end zone's centroid (a knee: 188 thigh nodes at run s1)."""
