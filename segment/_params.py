@@ -461,6 +461,49 @@ class SegmentParams:
     shoulder_trim_max_tube_ratio: float = 1.2
     """... and only where that stretch is a straight tube: ``R`` at most this multiple of the end radius (a
     bent arm's elbow in the stretch widens it: run 3.47 / 2.0; kept: 0.92-1.1, reach_up s2 2.21 / 2.0)."""
+    continued_trim: bool = True
+    """Run U's tube test again, with ``continued_trim_margin``, on the chains departure M continued (departure
+    X, ``segment/_continued_trim.py``): M's tube, around an axis it re-estimates layer by layer, takes the
+    shoulder's voxels beside a swinging upper arm (run, random_subject(2): arm 4:0.922(320), 25 trunk voxels;
+    U's margin of one spacing keeps them). Exact voxels, 80 synth cases (24 open + 56 others): 21 change, by
+    2-26 nodes a chain; no limb less pure by more than 0.001 (hands_clasped default arm 0.908 -> 0.907);
+    limbs above 0.95 now: run s2 0.922 -> 0.958 (its strict xfail passes), hand_on_knee default leg 0.939 ->
+    0.972, hand_on_knee s2 arm 0.944 -> 0.982, kneel s2 arms 0.936 -> 0.960, hand_on_head s2 and wave s2 arm
+    0.948 -> 0.960. The cost is own voxels given back to the trunk: walk default arms 380/395 -> 370/378
+    (trunk 0.930 -> 0.924), sit s1 legs 978 -> 952 (trunk 0.785 -> 0.778), kneel s3 arms 260 -> 242 (trunk
+    0.943 -> 0.933), stand s3 arms 178 -> 167 (trunk 0.901 -> 0.895). Standard suite end to end (cached, 86
+    cases): label accuracy 85.17 -> 85.18 %, correct 78 -> 78 %, joint median 28.0 -> 28.0 mm, no case
+    changes by more than a point (on a carve the crease beside the arm is filled and M rarely continues)."""
+    continued_trim_margin: float = 0.0
+    """... a continued chain's end node is outside its tube when it lies more than this many node spacings
+    beyond the tube's largest radius ``R`` (U's ``shoulder_trim_margin`` is 1.0; at 0.5 run s2's arm is only
+    0.931)."""
+    bent_tube: bool = False
+    """Off: it costs the standard suite end to end (below). Continue each grown chain's attached end that M did not continue along the next limb segment's own
+    3-D tube past a bend (departure Y, ``segment/_bent_tube.py``): a leg chain stopped at a bent knee (run
+    s1's shank, 579 of 1405 leg voxels; crouch, hand_on_knee) leaves the thigh in the trunk, R's fresh start
+    in eigenspace stops after one window and M follows only the chain's own axis. The free nodes within
+    ``bent_tube_ball`` end radii of the end zone give the next segment's axis (principal) and radius ``rt``
+    (90th percentile of their body depth); M's layers (thin at ``extend_thin_factor`` x ``rt``, within
+    ``bent_tube_factor`` x ``rt`` of the axis, M's stops) are appended when they reach
+    ``extend_min_length`` x ``rt``. Runs after the thin-part split, before the remainder. Exact voxels, 80
+    synth cases: 4 change, legs only, all better: run s1 leg 6 579 -> 1424 voxels (0.960; trunk 0.727 ->
+    0.849, still 5 chains: with ``thin_part_neck_conductance`` 0.001 as well six pure chains, trunk 0.932),
+    crouch s1 legs 478 -> 751 (trunk 0.651 -> 0.706), hand_on_knee s2 legs 281/724 -> 625/833 (0.682 ->
+    0.776), hand_on_knee s3 289/680 -> 716/787 (0.768 -> 0.893). Standard suite end to end (cached, 86
+    cases): label accuracy 85.18 -> 84.49 %, correct 78 -> 74 %: on carves it continues an arm into the
+    trunk (noisy walk s3, 240 trunk voxels, -15 points), a leg into the other leg (sit s1, -6), a head into
+    the arm (hands_on_hips s3), and even pure thigh continuations cost register (hand_on_knee s2: 319 leg
+    voxels added, 0.729 -> 0.569, no longer correct; run s4 -7). Figures: docs/segment.md, departure Y."""
+    bent_tube_ball: float = 3.0
+    """... the next segment's axis and radius come from the free nodes within this many end radii of the
+    end zone's centroid (a knee: 188 thigh nodes at run s1)."""
+    bent_tube_max_radius_ratio: float = 1.2
+    """... only where that radius is at most this multiple of the chain's end radius (a thigh past a knee:
+    1.04-1.12; a head past the neck into the trunk 1.41-1.61, an arm's shoulder end 1.26-1.41)."""
+    bent_tube_factor: float = 1.5
+    """... nodes within this many ``rt`` of the axis are the tube (M's ``extend_tube_factor`` is 1.2: run
+    s1's thigh then gives 435 of 826 voxels, at 1.5 641)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes
@@ -624,7 +667,8 @@ class SegmentParams:
                 f"SegmentParams.junction_trunk_model: expected 'depth' or 'crease', got {self.junction_trunk_model!r}"
             )
         for name in ("start_norm_fallback_rank", "strand_max_degree", "thin_part_neck_conductance",
-                     "thin_part_join_hops"):
+                     "thin_part_join_hops", "continued_trim_margin", "bent_tube_ball",
+                     "bent_tube_max_radius_ratio", "bent_tube_factor"):
             if getattr(self, name) < 0:
                 raise EigenbodyError(f"SegmentParams.{name}: expected >= 0, got {getattr(self, name)}")
         if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,
