@@ -7,7 +7,7 @@ per-voxel reference, only faster. Imports no rendering code.
 
 from ._bounds import compute_bounds
 from ._carve import carve_dense, carve_octree, grid_for_bounds
-from ._cleanup import clean_occupancy, reprojection_iou, surface_mask
+from ._cleanup import clean_masks, clean_occupancy, reprojection_iou, surface_mask
 from ._frame import CarveResult, carve_frame
 from ._grid import VoxelGrid
 from ._params import CarveParams
@@ -22,6 +22,7 @@ __all__ = [
     "grid_for_bounds",
     "carve_dense",
     "carve_octree",
+    "clean_masks",
     "clean_occupancy",
     "reprojection_iou",
     "surface_mask",

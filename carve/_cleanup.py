@@ -10,7 +10,7 @@ from capture import Rig
 
 from ._params import CarveParams
 
-__all__ = ["clean_occupancy", "reprojection_iou", "surface_mask"]
+__all__ = ["clean_masks", "clean_occupancy", "reprojection_iou", "surface_mask"]
 
 # Background connectivity complementary to the foreground's (6 <-> 26, 18 -> 6).
 _BACKGROUND_CONNECTIVITY = {1: 3, 2: 1, 3: 1}
@@ -18,6 +18,70 @@ _BACKGROUND_CONNECTIVITY = {1: 3, 2: 1, 3: 1}
 # s / sqrt(2), so that the discs of a face of voxels leave no pinholes.
 _SPLAT_RADIUS_VOXELS = 0.75
 _MAX_SPLAT_PX = 12
+
+
+def clean_masks(masks: Mapping[str, np.ndarray], params: CarveParams) -> tuple[dict[str, np.ndarray], dict]:
+    """Drop specks from, and fill pinholes in, each silhouette before carving.
+
+    Parameters
+    ----------
+    masks : mapping camera name -> (h, w) bool
+    params : CarveParams
+        ``mask_speck_px``: foreground components (8-connected) of fewer
+        pixels than this are dropped, unless a mask has nothing else;
+        ``mask_pinhole_px``: background components (4-connected) not touching
+        the image border, of at most this many pixels and at least
+        ``mask_pinhole_depth_px`` deep, are filled. 0 disables each.
+
+    Returns
+    -------
+    masks : dict camera name -> (h, w) bool
+        New arrays where something changed, the inputs otherwise (never modified).
+    report : dict
+        ``mask_specks_removed``, ``mask_speck_px_removed``,
+        ``mask_pinholes_filled``, ``mask_pinhole_px_filled`` (sums over the cameras).
+    """
+    import cv2
+
+    out: dict[str, np.ndarray] = {}
+    rep = {"mask_specks_removed": 0, "mask_speck_px_removed": 0,
+           "mask_pinholes_filled": 0, "mask_pinhole_px_filled": 0}
+    for name, m in masks.items():
+        m = np.asarray(m, dtype=bool)
+        if params.mask_speck_px and m.any():
+            n, lab, st, _ = cv2.connectedComponentsWithStats(m.view(np.uint8), connectivity=8)
+            area = st[:, cv2.CC_STAT_AREA]
+            small = np.flatnonzero(area[1:] < params.mask_speck_px) + 1
+            if 0 < small.size < n - 1:  # something is left
+                drop = np.zeros(n, bool)
+                drop[small] = True
+                m = m & ~drop[lab]
+                rep["mask_specks_removed"] += int(small.size)
+                rep["mask_speck_px_removed"] += int(area[small].sum())
+        if params.mask_pinhole_px and m.any():
+            # enclosed holes lie inside the subject's bounding box: label the background of the
+            # box, framed by a one-pixel ring of background that stands for everything outside it
+            vv, uu = np.nonzero(m)
+            box = np.s_[vv.min() : vv.max() + 1, uu.min() : uu.max() + 1]
+            bg = np.pad(~m[box], 1, constant_values=True).view(np.uint8)
+            n, lab, st, _ = cv2.connectedComponentsWithStats(bg, connectivity=4)
+            area = st[:, cv2.CC_STAT_AREA]
+            inner = area <= params.mask_pinhole_px
+            inner[lab[0, 0]] = False  # the frame: the outside
+            inner[0] = False  # label 0 is the foreground
+            if inner.any() and params.mask_pinhole_depth_px > 0:
+                # depth: the largest distance (pixel centres) from a hole pixel to the subject
+                dist = cv2.distanceTransform(bg, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+                for k in np.flatnonzero(inner):
+                    if dist[lab == k].max() < params.mask_pinhole_depth_px:
+                        inner[k] = False
+            if inner.any():
+                m = m.copy()
+                m[box] |= inner[lab[1:-1, 1:-1]]
+                rep["mask_pinholes_filled"] += int(inner.sum())
+                rep["mask_pinhole_px_filled"] += int(area[inner].sum())
+        out[name] = m
+    return out, rep
 
 
 def clean_occupancy(occupancy: np.ndarray, params: CarveParams) -> tuple[np.ndarray, dict]:

@@ -13,7 +13,7 @@ from capture import Rig
 
 from ._bounds import bounds_or_reason, empty_cameras
 from ._carve import carve_dense, carve_octree, grid_for_bounds
-from ._cleanup import clean_occupancy, reprojection_iou, surface_mask
+from ._cleanup import clean_masks, clean_occupancy, reprojection_iou, surface_mask
 from ._grid import VoxelGrid
 from ._params import CarveParams
 from ._project import check_silhouettes
@@ -131,6 +131,9 @@ def carve_frame(
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
     masks = check_silhouettes(rig, silhouettes)
+    mask_report: dict = {}
+    if params.mask_speck_px or params.mask_pinhole_px:
+        masks, mask_report = clean_masks(masks, params)
     empty = empty_cameras(rig, masks)
     note = ""
     if bounds_m is None:
@@ -165,6 +168,7 @@ def carve_frame(
     t = time.perf_counter()
     occ, report = clean_occupancy(occ, params)
     report["voxels_carved"] = n_carved
+    report.update(mask_report)
     timings["cleanup"] = time.perf_counter() - t
     grid = VoxelGrid(origin, params.voxel_size_m, occ)
 

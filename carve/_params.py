@@ -51,6 +51,36 @@ class CarveParams:
         Fill internal cavities (empty voxels not connected to the outside).
     reprojection_iou : bool
         Compute the per-camera reprojection IoU of the result.
+    mask_speck_px : int
+        Before the bounds and the carving, foreground components
+        (8-connected) of fewer pixels than this are dropped from each mask,
+        unless nothing else is left (:func:`carve.clean_masks`). 0 disables.
+        Salt noise: a speck far from the subject widens that camera's cone,
+        and with it the automatic box (the standard suite's noisy block,
+        0.02 % speckle: boxes of about 190 x 190 x 148 voxels instead of
+        20 x 16 x 60, carved 3-15 s instead of 1 s), which also moves the
+        voxel grid's phase. Default 5: none of the 640 clean masks of the
+        standard suite has a second component (the projection of one
+        connected body is connected), so it changes nothing there; it drops
+        the 2,842 specks of the 48 noisy masks.
+    mask_pinhole_px : int
+        Background components (4-connected) of each mask that do not touch
+        the image border, of at most this many pixels and at least
+        ``mask_pinhole_depth_px`` deep, are filled before carving. 0
+        disables. A hole in one camera's mask cuts a cone out of the hull
+        (with ``tolerance`` 0): in the noisy block two discs of 3 px radius
+        per mask cut 227-348 of the child's 1,650-1,770 voxels. Default 40
+        (a 3 px disc is 29 px): 45 holes of the 48 noisy masks are filled
+        (1,321 px), the 44 of the 96 punched discs that lie wholly inside a
+        mask and one deeper than 2.5 px; the other discs touch the outline.
+    mask_pinhole_depth_px : float
+        Least depth of a filled pinhole: the largest distance, pixel centre
+        to pixel centre, from one of its pixels to the subject. Default 2.5:
+        the clean masks of the standard suite hold 578 enclosed holes of at
+        most 40 px, all slivers where limbs nearly touch (depths 1, 1.41, 2
+        and 2.24 px); filling them (depth 0) puts gap voxels back between
+        arm and body (clean sit s3, label accuracy 0.704 -> 0.487, wrong),
+        whereas a punched 3 px disc is 3.16 px deep.
     """
 
     voxel_size_m: float = 0.02
@@ -64,6 +94,9 @@ class CarveParams:
     connectivity: int = 3
     fill_holes: bool = True
     reprojection_iou: bool = True
+    mask_speck_px: int = 5
+    mask_pinhole_px: int = 40
+    mask_pinhole_depth_px: float = 2.5
 
     def __post_init__(self) -> None:
         def bad(name: str, expected: str) -> EigenbodyError:
@@ -71,7 +104,7 @@ class CarveParams:
                 f"CarveParams.{name}: expected {expected}, got {getattr(self, name)!r}"
             )
 
-        for name in ("voxel_size_m", "margin_m"):
+        for name in ("voxel_size_m", "margin_m", "mask_pinhole_depth_px"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise bad(name, "a number")
@@ -79,13 +112,16 @@ class CarveParams:
             raise bad("voxel_size_m", "a positive finite number of metres")
         if not self.margin_m >= 0 or self.margin_m == float("inf"):
             raise bad("margin_m", "a finite number of metres >= 0")
+        if not 0 <= self.mask_pinhole_depth_px < float("inf"):
+            raise bad("mask_pinhole_depth_px", "a finite number of pixels >= 0")
         if self.outside_image not in OUTSIDE_IMAGE_CHOICES:
             raise bad("outside_image", f"one of {', '.join(OUTSIDE_IMAGE_CHOICES)}")
         if self.method not in METHOD_CHOICES:
             raise bad("method", f"one of {', '.join(METHOD_CHOICES)}")
         if self.keep_components not in KEEP_CHOICES:
             raise bad("keep_components", f"one of {', '.join(KEEP_CHOICES)}")
-        for name in ("tolerance", "min_views", "min_component_voxels"):
+        for name in ("tolerance", "min_views", "min_component_voxels", "mask_speck_px",
+                     "mask_pinhole_px"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise bad(name, "an integer >= 0")
