@@ -55,30 +55,39 @@ class CarveParams:
         Before the bounds and the carving, foreground components
         (8-connected) of fewer pixels than this are dropped from each mask,
         unless nothing else is left (:func:`carve.clean_masks`). 0 disables.
-        Salt noise: a speck far from the subject widens that camera's cone,
-        and with it the automatic box (the standard suite's noisy block,
-        0.02 % speckle: boxes of about 190 x 190 x 148 voxels instead of
-        20 x 16 x 60, carved 3-15 s instead of 1 s), which also moves the
-        voxel grid's phase. Default 5: none of the 640 clean masks of the
-        standard suite has a second component (the projection of one
-        connected body is connected), so it changes nothing there; it drops
-        the 2,842 specks of the 48 noisy masks.
+        A salt speck far from the subject widens that camera's cone and so
+        the automatic box: in the standard suite's noisy block (0.02 %
+        speckle, about 61 specks a mask) boxes of 286 x 305 x 214 voxels
+        instead of 29 x 31 x 40 (noisy sit s3), spur pruning 2.2-5.9 s a
+        frame instead of 0.03 s. It never changes the hull on a given grid
+        (voxel for voxel the same in the noisy cases' boxes), only the box
+        and so the grid's origin. Default 5: no clean mask of the standard,
+        held-out or quick suite (640, 480 and 56 masks) has a second
+        component (one connected body projects to one connected
+        silhouette), so those cases are unchanged; it drops the 2,842
+        specks of the 48 noisy masks (standard noisy 75.5 -> 75.0 %, 3 of
+        6 correct either way, joint median 36.4 -> 32.7 mm: the change of
+        grid origin, see ``mask_pinhole_px``).
     mask_pinhole_px : int
         Background components (4-connected) of each mask that do not touch
         the image border, of at most this many pixels and at least
-        ``mask_pinhole_depth_px`` deep, are filled before carving. 0
-        disables. A hole in one camera's mask cuts a cone out of the hull
-        (with ``tolerance`` 0): in the noisy block two discs of 3 px radius
-        per mask cut 227-348 of the child's 1,650-1,770 voxels. Default 40
-        (a 3 px disc is 29 px): 45 holes of the 48 noisy masks are filled
-        (1,321 px), the 44 of the 96 punched discs that lie wholly inside a
-        mask and one deeper than 2.5 px; the other discs touch the outline.
+        ``mask_pinhole_depth_px`` deep, are filled before carving
+        (:func:`carve.clean_masks`). 0 (default) disables. A hole in one
+        camera's mask cuts a cone out of the hull (with ``tolerance`` 0): in
+        the standard suite's noisy block two discs of 3 px radius per mask
+        cut 227-348 of the child's 1,650-1,770 voxels; with 40 the 45
+        enclosed ones are filled (1,321 px; the other discs touch the
+        outline) and 77-168 voxels stay cut. Not the default because a
+        genuine loop can be such a hole: none of the 640 clean standard
+        masks is touched (standard noisy 75.5 -> 78.0 % with 40, clean
+        identical), but held-out hands_clasped s5 has one 38 px hole
+        between its arms, and filling it gives 0.832 correct -> 0.749 wrong.
     mask_pinhole_depth_px : float
         Least depth of a filled pinhole: the largest distance, pixel centre
         to pixel centre, from one of its pixels to the subject. Default 2.5:
-        the clean masks of the standard suite hold 578 enclosed holes of at
-        most 40 px, all slivers where limbs nearly touch (depths 1, 1.41, 2
-        and 2.24 px); filling them (depth 0) puts gap voxels back between
+        the clean standard masks hold 578 enclosed holes of at most 40 px,
+        all slivers where limbs nearly touch (depths 1, 1.41, 2 and
+        2.24 px); filling them too (depth 0) puts gap voxels back between
         arm and body (clean sit s3, label accuracy 0.704 -> 0.487, wrong),
         whereas a punched 3 px disc is 3.16 px deep.
     """
@@ -95,7 +104,7 @@ class CarveParams:
     fill_holes: bool = True
     reprojection_iou: bool = True
     mask_speck_px: int = 5
-    mask_pinhole_px: int = 40
+    mask_pinhole_px: int = 0
     mask_pinhole_depth_px: float = 2.5
 
     def __post_init__(self) -> None:

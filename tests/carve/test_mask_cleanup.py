@@ -51,8 +51,12 @@ def test_clean_masks_keeps_a_mask_that_is_only_specks_and_can_be_turned_off():
     _disc(noisy, (25, 40), 3, False)
     out, rep = clean_masks({"a": noisy}, CarveParams(mask_speck_px=0, mask_pinhole_px=0))
     assert np.array_equal(out["a"], noisy) and sum(rep.values()) == 0
-    out, rep = clean_masks({"a": noisy}, CarveParams())  # the defaults drop the speck, fill the disc
-    expected = _body_mask()
+    out, rep = clean_masks({"a": noisy}, CarveParams())  # the defaults drop the speck only
+    expected = noisy.copy()
+    expected[1, 1] = False
+    assert np.array_equal(out["a"], expected)
+    out, rep = clean_masks({"a": noisy}, CarveParams(mask_pinhole_px=40))  # and the disc
+    _disc(expected, (25, 40), 3, True)
     expected[30, 30] = False  # a one-pixel hole is 1 px deep: kept, as the slivers between limbs are
     assert np.array_equal(out["a"], expected)
 
