@@ -461,6 +461,37 @@ class SegmentParams:
     shoulder_trim_max_tube_ratio: float = 1.2
     """... and only where that stretch is a straight tube: ``R`` at most this multiple of the end radius (a
     bent arm's elbow in the stretch widens it: run 3.47 / 2.0; kept: 0.92-1.1, reach_up s2 2.21 / 2.0)."""
+    # --- run-on cut (``segment/_run_on.py``) -------------------------------------
+    runon_cut: bool = False
+    """Cut back a grown Type 1 chain where it ran on into a thicker part: off a lattice aligned with the body
+    a leg's eigen-curve runs on smoothly past the crotch up the pelvis (T pose, default subject, body shifted
+    1 cm: leg 0.59(2070)). Per equal-count bin of the chain (``runon_step_fraction``), the body's cross-section
+    normal to the chain's local axis (the slab piece connected to the bin) against the largest cross-section
+    of the chain's own nodes over its free half; cut at the first bin of the attached ``runon_max_fraction``
+    from which on ``runon_thick_fraction`` of the bins are thicker by ``runon_area_ratio`` and hold at least
+    ``runon_min_cover`` of that section, when they are ``runon_min_fraction`` of the chain. Runs after K;
+    3-D only. Figures: see docs (departure X)."""
+    runon_step_fraction: float = 0.05
+    """... bins of this fraction of the chain's nodes."""
+    runon_slab_half: float = 1.0
+    """... the cross-section is the body's slab within this many node spacings of the bin's normal plane."""
+    runon_area_ratio: float = 2.5
+    """... a bin is in a thicker part when the body's cross-section exceeds this multiple of the limb's own
+    (legs: thigh 1.6-1.8 x the free half's largest on aligned grids, crotch 2.4-3, pelvis 3.5-4.5)."""
+    runon_min_cover: float = 0.2
+    """... and the chain holds at least this share of it (run into the part, not lying beside it: walk's
+    pressed arms hold 0.0-0.1 of the trunk's section, a leg run on into the pelvis 0.3-1.0)."""
+    runon_thick_fraction: float = 0.8
+    """... at least this share of the bins from the cut to the attached end are thick."""
+    runon_min_fraction: float = 0.2
+    """... and they hold at least this share of the chain (a leg stopped at the crotch has 2-3 thick bins of
+    20, the slab there holding both thighs)."""
+    runon_keep_radii: float = 1.0
+    """... the chain keeps its nodes up to this many limb radii (the own section's, just before the widening)
+    past the plane where the body widens (a leg goes on past the crotch to the hip joint)."""
+    runon_max_fraction: float = 0.6
+    """... the cut is searched in the attached part of the chain, this share of its nodes (a foot's section is
+    large at the free end)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes
@@ -652,6 +683,16 @@ class SegmentParams:
                 f"SegmentParams.hand_ahead_radius, hand_ahead_length: expected > 0, hand_ahead_max_open, "
                 f"hand_ahead_min_closed in [0, 1]; got {self.hand_ahead_radius}, {self.hand_ahead_length}, "
                 f"{self.hand_ahead_max_open}, {self.hand_ahead_min_closed}"
+            )
+        if not (0 < self.runon_step_fraction <= 0.25 and self.runon_slab_half > 0 and self.runon_area_ratio > 0 and self.runon_keep_radii >= 0
+                and 0 <= self.runon_min_cover <= 1 and 0 <= self.runon_thick_fraction <= 1
+                and 0 < self.runon_min_fraction <= 1 and 0 < self.runon_max_fraction <= 1):
+            raise EigenbodyError(
+                f"SegmentParams.runon_*: expected runon_step_fraction in (0, 0.25], runon_slab_half and "
+                f"runon_area_ratio > 0, runon_keep_radii >= 0, runon_min_cover and runon_thick_fraction in [0, 1], runon_min_fraction and "
+                f"runon_max_fraction in (0, 1]; got {self.runon_step_fraction}, {self.runon_slab_half}, "
+                f"{self.runon_area_ratio}, {self.runon_keep_radii}, {self.runon_min_cover}, {self.runon_thick_fraction}, "
+                f"{self.runon_min_fraction}, {self.runon_max_fraction}"
             )
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")

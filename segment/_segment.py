@@ -20,6 +20,7 @@ from ._graph import build_graph, connected_components
 from ._hand import free_hand_ends
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
+from ._run_on import cut_run_on_chains
 from ._shoulder import trim_to_tube
 from ._solids import redecide_junctions
 from ._spline import fit_curve, grow_chains
@@ -250,6 +251,9 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         info["trimmed_chains"] = _trim_splitting_chains(
             W, segid, site, types, n_grown, max(p.n0, p.min_segment_fraction * n), p.trim_max_fraction,
             p.trim_step_fraction, p.trim_touch_fraction)
+    if p.runon_cut:
+        # a limb chain that ran on into a thicker part (off an aligned lattice: a leg up the pelvis), cut back
+        info["runon_cut"] = cut_run_on_chains(idx, W, segid, site, types, n_grown, p)
     depth = None
     if p.extend_chains:
         depth = _node_depth(idx)

@@ -1,0 +1,159 @@
+"""A limb chain that ran on into a thicker part is cut back where the body's cross-section widens (``runon_cut``).
+
+Growing stops a chain where its end error rises. On a lattice aligned with a
+mirror-symmetric body the two legs' eigenpairs are symmetric and each leg's
+chain stops at the crotch; shifted by a fraction of a voxel, the symmetry is
+gone and one leg's eigen-curve runs on smoothly up the side of the pelvis to
+the waist (T pose, default subject, body shifted 1 cm: ``6:0.59(2070)``),
+with no rise of the end error and without cutting the trunk in two
+(departure K does not fire).
+
+The body tells where: cut the chain into equal-count bins along its site
+value; per bin, the plane through the bin's centroid normal to the chain's
+local axis (through the neighbouring bins' centroids) cuts a slab of the body
+(all nodes within ``runon_slab_half`` node spacings of the plane); the
+piece of that slab connected to the bin's nodes is the body's cross-section
+there (its node count over the slab's thickness, an area in node spacings
+squared, which does not depend on how the grid lies against the body). The
+limb's own profile is the largest cross-section of the chain's own nodes over
+its free half. A bin is *in a thicker part* when the body's cross-section is
+more than ``runon_area_ratio`` times that profile **and** the chain holds at
+least ``runon_min_cover`` of it (the chain has run into that part, it is not
+lying beside it: an arm pressed against the trunk holds a few per cent of the
+trunk's cross-section). The chain is cut at the first bin, in its attached
+``runon_max_fraction``, from which on at least ``runon_thick_fraction`` of the
+bins are in a thicker part, when those bins hold at least ``runon_min_fraction``
+of the chain (a chain that stopped at the crotch has two or three such bins:
+the slab there holds both thighs). The bins from there on are given back
+(free, for the remainder), with whatever the cut divides from the chain's
+free end. Departure O (fork chains) then continues the leg past the crotch
+in its own tube, as on the aligned grid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from ._chains import grown_type1_chains
+from ._params import SegmentParams
+
+
+def cross_section_profile(X: np.ndarray, W: sp.csr_matrix, order: np.ndarray, n_bins: int,
+                          slab_half: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The body's and the chain's own cross-section areas along a chain.
+
+    Parameters
+    ----------
+    X : (n, 3) float64
+        Grid index of every node (node spacings).
+    W : (n, n) sparse
+        The grid graph of the nodes.
+    order : (m,) int
+        The chain's nodes in ascending site value (free end first).
+    n_bins : int
+        Equal-count bins along ``order``.
+    slab_half : float
+        Half-thickness of the slab normal to the chain's local axis (node spacings).
+
+    Returns
+    -------
+    body, own : (n_bins,) float64
+        Per bin, the area (node spacings squared) of the slab's piece connected to the bin's nodes, and of the
+        chain's own nodes in that piece.
+    cents, axes : (n_bins, 3) float64
+        Per bin, the centroid of its nodes (grid units) and the chain's local unit axis there (towards the
+        attached end; zero where undefined).
+    """
+    m = order.size
+    cuts = np.linspace(0, m, n_bins + 1).astype(int)
+    cents = np.array([X[order[cuts[i]:cuts[i + 1]]].mean(axis=0) for i in range(n_bins)])
+    in_chain = np.zeros(X.shape[0], bool)
+    in_chain[order] = True
+    body = np.zeros(n_bins)
+    own = np.zeros(n_bins)
+    axes = np.zeros((n_bins, 3))
+    for i in range(n_bins):
+        j0, j1 = max(0, i - 1), min(n_bins - 1, i + 1)
+        a = cents[j1] - cents[j0]
+        na = np.linalg.norm(a)
+        if na == 0:
+            continue
+        a /= na
+        axes[i] = a
+        sl = np.flatnonzero(np.abs((X - cents[i]) @ a) <= slab_half)
+        b = order[cuts[i]:cuts[i + 1]]
+        _, lab = connected_components(W[sl][:, sl], directed=False)
+        seeds = np.unique(lab[np.isin(sl, b)])
+        piece = sl[np.isin(lab, seeds)]
+        body[i] = piece.size / (2 * slab_half)
+        own[i] = in_chain[piece].sum() / (2 * slab_half)
+    return body, own, cents, axes
+
+
+def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, types,
+                      n_grown: int, p: SegmentParams) -> list:
+    """Give back the part of each grown Type 1 chain that ran on into a thicker part of the body.
+
+    Parameters
+    ----------
+    idx : (n, k) int
+        Grid index of each node (3-D only; 2-D input is left as it is).
+    W : (n, n) sparse
+        The grid graph of the nodes.
+    segid, site : (n,) int64, (n,) float64
+        Segment id and site value per node (-1 / NaN free); modified in place (given-back nodes become free).
+    types : sequence of int
+        Segment type (1 or 2) per segment id.
+    n_grown : int
+        Ids below this are grown chains.
+    p : SegmentParams
+        ``runon_*`` fields.
+
+    Returns
+    -------
+    list of (int, int, int)
+        (chain id, bin cut at, nodes given back) for every chain cut.
+    """
+    if idx.shape[1] != 3:
+        return []
+    X = idx.astype(np.float64)
+    n_bins = max(4, int(round(1 / p.runon_step_fraction)))
+    min_bins = max(1, int(np.ceil(p.runon_min_fraction * n_bins - 1e-9)))
+    first = int(np.ceil((1 - p.runon_max_fraction) * n_bins - 1e-9))
+    out = []
+    for c, order in grown_type1_chains(segid, site, types, n_grown, 4 * n_bins):
+        body, own, cents, axes = cross_section_profile(X, W, order, n_bins, p.runon_slab_half)
+        ref = own[: n_bins // 2].max()
+        if ref <= 0:
+            continue
+        thick = (body > p.runon_area_ratio * ref) & (own >= p.runon_min_cover * body)
+        k_cut = None
+        for k in range(max(first, 1), n_bins - min_bins + 1):
+            if thick[k] and thick[k:].mean() >= p.runon_thick_fraction:
+                k_cut = k
+                break
+        if k_cut is None:
+            continue
+        m = order.size
+        # the limb goes on past where the body widens (the crotch) by about its own radius (to the hip joint):
+        # keep what lies within runon_keep_radii limb radii of that plane
+        a = cents[k_cut] - cents[k_cut - 1]
+        a /= max(np.linalg.norm(a), 1e-12)
+        p0 = 0.5 * (cents[k_cut] + cents[k_cut - 1])
+        radius = float(np.sqrt(own[k_cut - 1] / np.pi))
+        b0 = int(k_cut * m / n_bins)
+        past = order[b0:]
+        keep = np.concatenate([order[:b0], past[(X[past] - p0) @ a <= p.runon_keep_radii * radius]])
+        # what the cut divides from the chain's free end goes too
+        nc, lab = connected_components(W[keep][:, keep], directed=False)
+        if nc > 1:
+            keep = keep[lab == lab[0]]
+        give = np.setdiff1d(order, keep)
+        segid[give] = -1
+        site[give] = np.nan
+        if give.size == 0:
+            continue
+        out.append((int(c), int(k_cut), int(give.size)))
+    return out
