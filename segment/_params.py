@@ -481,8 +481,14 @@ class SegmentParams:
     runon_min_cover: float = 0.2
     """... and the chain holds at least this share of it (run into the part, not lying beside it: walk's
     pressed arms hold 0.0-0.1 of the trunk's section, a leg run on into the pelvis 0.3-1.0)."""
+    runon_max_cover: float = 0.8
+    """... and at most this share (the section holds another part; a section the chain fills alone is its own
+    bend cut obliquely: run s1's elbow, 3.7 x the forearm's, cover 1.0; legs entering the pelvis 0.3-0.6)."""
+    runon_stay_ratio: float = 2.0
+    """... from the first such bin on, a bin stays in it while the body's section exceeds this multiple of the
+    limb's (with no share asked: the chain may have taken the whole part, as a_pose's leg at heading 20 deg)."""
     runon_thick_fraction: float = 0.8
-    """... at least this share of the bins from the cut to the attached end are thick."""
+    """... at least this share of the bins from the cut to the attached end stay in it."""
     runon_min_fraction: float = 0.2
     """... and they hold at least this share of the chain (a leg stopped at the crotch has 2-3 thick bins of
     20, the slab there holding both thighs)."""
@@ -684,14 +690,17 @@ class SegmentParams:
                 f"hand_ahead_min_closed in [0, 1]; got {self.hand_ahead_radius}, {self.hand_ahead_length}, "
                 f"{self.hand_ahead_max_open}, {self.hand_ahead_min_closed}"
             )
-        if not (0 < self.runon_step_fraction <= 0.25 and self.runon_slab_half > 0 and self.runon_area_ratio > 0 and self.runon_keep_radii >= 0
-                and 0 <= self.runon_min_cover <= 1 and 0 <= self.runon_thick_fraction <= 1
-                and 0 < self.runon_min_fraction <= 1 and 0 < self.runon_max_fraction <= 1):
+        if not (0 < self.runon_step_fraction <= 0.25 and min(self.runon_slab_half, self.runon_area_ratio,
+                                                              self.runon_stay_ratio) > 0
+                and self.runon_keep_radii >= 0 and 0 <= self.runon_min_cover <= self.runon_max_cover <= 1
+                and 0 <= self.runon_thick_fraction <= 1 and 0 < self.runon_min_fraction <= 1
+                and 0 < self.runon_max_fraction <= 1):
             raise EigenbodyError(
-                f"SegmentParams.runon_*: expected runon_step_fraction in (0, 0.25], runon_slab_half and "
-                f"runon_area_ratio > 0, runon_keep_radii >= 0, runon_min_cover and runon_thick_fraction in [0, 1], runon_min_fraction and "
-                f"runon_max_fraction in (0, 1]; got {self.runon_step_fraction}, {self.runon_slab_half}, "
-                f"{self.runon_area_ratio}, {self.runon_keep_radii}, {self.runon_min_cover}, {self.runon_thick_fraction}, "
+                f"SegmentParams.runon_*: expected runon_step_fraction in (0, 0.25], runon_slab_half, runon_area_ratio, "
+                f"runon_stay_ratio > 0, runon_keep_radii >= 0, 0 <= runon_min_cover <= runon_max_cover <= 1, "
+                f"runon_thick_fraction in [0, 1], runon_min_fraction and runon_max_fraction in (0, 1]; got "
+                f"{self.runon_step_fraction}, {self.runon_slab_half}, {self.runon_area_ratio}, {self.runon_stay_ratio}, "
+                f"{self.runon_keep_radii}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}"
             )
         if self.residual_tol <= 0:

@@ -20,9 +20,11 @@ its free half. A bin is *in a thicker part* when the body's cross-section is
 more than ``runon_area_ratio`` times that profile **and** the chain holds at
 least ``runon_min_cover`` of it (the chain has run into that part, it is not
 lying beside it: an arm pressed against the trunk holds a few per cent of the
-trunk's cross-section). The chain is cut at the first bin, in its attached
-``runon_max_fraction``, from which on at least ``runon_thick_fraction`` of the
-bins are in a thicker part, when those bins hold at least ``runon_min_fraction``
+trunk's cross-section) and at most ``runon_max_cover`` (the section is shared
+with another part; one the chain fills alone is its own bend cut obliquely). The chain is cut at the first bin in a thicker part, in its
+attached ``runon_max_fraction``, from which on at least ``runon_thick_fraction``
+of the bins stay wide (the body's section more than ``runon_stay_ratio`` times
+the limb's: once in, the chain may hold all of that part's section), when those bins hold at least ``runon_min_fraction``
 of the chain (a chain that stopped at the crotch has two or three such bins:
 the slab there holds both thighs). The bins from there on are given back
 (free, for the remainder), with whatever the cut divides from the chain's
@@ -128,10 +130,15 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
         ref = own[: n_bins // 2].max()
         if ref <= 0:
             continue
-        thick = (body > p.runon_area_ratio * ref) & (own >= p.runon_min_cover * body)
+        cover = own / np.maximum(body, 1e-12)
+        # in a thicker part: a wide section that the chain shares with another part (a section the chain fills
+        # alone is its own bend cut obliquely: run s1's elbow, 3.7 x its forearm's)
+        enter = (body > p.runon_area_ratio * ref) & (cover >= p.runon_min_cover) & (cover <= p.runon_max_cover)
+        # once in, the chain may hold the whole thicker part (cover 1): it stays in while the section is wide
+        stay = body > p.runon_stay_ratio * ref
         k_cut = None
         for k in range(max(first, 1), n_bins - min_bins + 1):
-            if thick[k] and thick[k:].mean() >= p.runon_thick_fraction:
+            if enter[k] and stay[k:].mean() >= p.runon_thick_fraction:
                 k_cut = k
                 break
         if k_cut is None:

@@ -84,6 +84,16 @@ def test_a_tube_lying_beside_a_block_is_not_cut():
     assert np.array_equal(segid, before)
 
 
+def test_run_s1_bent_arm_is_not_cut(shapes):
+    # run, random_subject(1), aligned: the slab across the bent elbow holds forearm and upper arm (3.7 x the
+    # forearm's section, all the chain's own), and the upper arm lies against the trunk: the arm is kept
+    idx, pts, lab = shapes.synth_body("run", subject=1)
+    seg = segment_nodes(idx, pts, ON)
+    core = seg.core or seg
+    for c, _, _ in seg.info["runon_cut"]:
+        assert np.bincount(lab[core.segments[c].nodes], minlength=7).argmax() in (5, 6)
+
+
 def _labels_purity(seg, lab):
     out = []
     for s in seg.segments:
