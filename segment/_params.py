@@ -470,7 +470,11 @@ class SegmentParams:
     of the chain's own nodes over its free half; cut at the first bin of the attached ``runon_max_fraction``
     from which on ``runon_thick_fraction`` of the bins are thicker by ``runon_area_ratio`` and hold at least
     ``runon_min_cover`` of that section, when they are ``runon_min_fraction`` of the chain. Runs after K;
-    3-D only. Figures: see docs (departure X)."""
+    3-D only. Off: 24 open cases passing at trunk 0.87 / 0.90 / 0.95 (``shift.py``), aligned 2 cm 20 / 20 / 13
+    -> 20 / 20 / 12; body shifted (1, 1, 1) cm 12 / 12 / 11 -> 17 / 14 / 10; held-out lattices 17 -> 17,
+    11 -> 13, 16 -> 19 (heading 20), 15 -> 16 (2.5 cm), 9 -> 14 (1.44 cm) at 0.87. Standard suite end to end
+    85.17 / 78 / 28.0 / 116.5 -> 85.22 / 78 / 27.2 / 113.3, but nine cases lose 1.0-1.8 points of label
+    accuracy (legs cut at the crotch + 1 radius) and the aligned count at 0.95 falls by one: the lead's call."""
     runon_step_fraction: float = 0.05
     """... bins of this fraction of the chain's nodes."""
     runon_slab_half: float = 1.0
@@ -495,6 +499,10 @@ class SegmentParams:
     runon_keep_radii: float = 1.0
     """... the chain keeps its nodes up to this many limb radii (the own section's, just before the widening)
     past the plane where the body widens (a leg goes on past the crotch to the hip joint)."""
+    runon_min_bin_layers: float = 1.0
+    """... a chain is measured only when its bins hold at least this many layers of the limb's own largest
+    section (nodes a bin over that section's area): shorter bins are the grid's noise (small or coarse bodies:
+    the standard suite's sit s3 carve, legs of 90 nodes, lost its registration without it)."""
     runon_max_fraction: float = 0.6
     """... the cut is searched in the attached part of the chain, this share of its nodes (a foot's section is
     large at the free end)."""
@@ -692,15 +700,16 @@ class SegmentParams:
             )
         if not (0 < self.runon_step_fraction <= 0.25 and min(self.runon_slab_half, self.runon_area_ratio,
                                                               self.runon_stay_ratio) > 0
-                and self.runon_keep_radii >= 0 and 0 <= self.runon_min_cover <= self.runon_max_cover <= 1
+                and min(self.runon_keep_radii, self.runon_min_bin_layers) >= 0
+                and 0 <= self.runon_min_cover <= self.runon_max_cover <= 1
                 and 0 <= self.runon_thick_fraction <= 1 and 0 < self.runon_min_fraction <= 1
                 and 0 < self.runon_max_fraction <= 1):
             raise EigenbodyError(
                 f"SegmentParams.runon_*: expected runon_step_fraction in (0, 0.25], runon_slab_half, runon_area_ratio, "
-                f"runon_stay_ratio > 0, runon_keep_radii >= 0, 0 <= runon_min_cover <= runon_max_cover <= 1, "
+                f"runon_stay_ratio > 0, runon_keep_radii, runon_min_bin_layers >= 0, 0 <= runon_min_cover <= runon_max_cover <= 1, "
                 f"runon_thick_fraction in [0, 1], runon_min_fraction and runon_max_fraction in (0, 1]; got "
                 f"{self.runon_step_fraction}, {self.runon_slab_half}, {self.runon_area_ratio}, {self.runon_stay_ratio}, "
-                f"{self.runon_keep_radii}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
+                f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}"
             )
         if self.residual_tol <= 0:

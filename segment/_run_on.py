@@ -8,28 +8,38 @@ the waist (T pose, default subject, body shifted 1 cm: ``6:0.59(2070)``),
 with no rise of the end error and without cutting the trunk in two
 (departure K does not fire).
 
-The body tells where: cut the chain into equal-count bins along its site
-value; per bin, the plane through the bin's centroid normal to the chain's
-local axis (through the neighbouring bins' centroids) cuts a slab of the body
-(all nodes within ``runon_slab_half`` node spacings of the plane); the
-piece of that slab connected to the bin's nodes is the body's cross-section
-there (its node count over the slab's thickness, an area in node spacings
-squared, which does not depend on how the grid lies against the body). The
+The body tells where. The chain is cut into equal-count bins along its site
+value (``runon_step_fraction``). Per bin, the plane through the bin's centroid
+normal to the chain's local axis (through the neighbouring bins' centroids)
+cuts a slab of the body (all nodes within ``runon_slab_half`` node spacings of
+the plane); the piece of that slab connected to the bin's nodes is the body's
+cross-section there (node count over the slab's thickness: an area in node
+spacings squared, the same however the grid lies against the body). The
 limb's own profile is the largest cross-section of the chain's own nodes over
-its free half. A bin is *in a thicker part* when the body's cross-section is
-more than ``runon_area_ratio`` times that profile **and** the chain holds at
-least ``runon_min_cover`` of it (the chain has run into that part, it is not
-lying beside it: an arm pressed against the trunk holds a few per cent of the
-trunk's cross-section) and at most ``runon_max_cover`` (the section is shared
-with another part; one the chain fills alone is its own bend cut obliquely). The chain is cut at the first bin in a thicker part, in its
-attached ``runon_max_fraction``, from which on at least ``runon_thick_fraction``
-of the bins stay wide (the body's section more than ``runon_stay_ratio`` times
-the limb's: once in, the chain may hold all of that part's section), when those bins hold at least ``runon_min_fraction``
-of the chain (a chain that stopped at the crotch has two or three such bins:
-the slab there holds both thighs). The bins from there on are given back
-(free, for the remainder), with whatever the cut divides from the chain's
-free end. Departure O (fork chains) then continues the leg past the crotch
-in its own tube, as on the aligned grid.
+its free half.
+
+* A bin *enters* a thicker part when the body's section is more than
+  ``runon_area_ratio`` times the limb's and the chain holds between
+  ``runon_min_cover`` and ``runon_max_cover`` of it: it has run into a part
+  it shares with another (an arm pressed against the trunk holds a few per
+  cent of the trunk's section; a section the chain fills alone is its own
+  bend cut obliquely, an elbow).
+* From there on it *stays* in while the body's section is more than
+  ``runon_stay_ratio`` times the limb's (once in, the chain may hold all of
+  that part's section).
+* The chain is cut at the first entering bin of its attached
+  ``runon_max_fraction`` after which at least ``runon_thick_fraction`` of the
+  bins stay in, when those bins hold at least ``runon_min_fraction`` of the
+  chain (a leg that stopped at the crotch has two to four such bins: the slab
+  there holds both thighs).
+* The chain keeps its nodes up to ``runon_keep_radii`` limb radii past the
+  plane where the body widened (a thigh goes on past the crotch towards the
+  hip joint) and gives back the rest (free, for the remainder), with whatever
+  that divides from its free end.
+
+A chain whose bins hold fewer than ``runon_min_bin_layers`` layers of its own
+largest section is left alone (a small or coarse body's short chain: the
+profile would be the grid's noise).
 """
 
 from __future__ import annotations
@@ -128,7 +138,9 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
     for c, order in grown_type1_chains(segid, site, types, n_grown, 4 * n_bins):
         body, own, cents, axes = cross_section_profile(X, W, order, n_bins, p.runon_slab_half)
         ref = own[: n_bins // 2].max()
-        if ref <= 0:
+        # a bin shorter than one layer of the limb (a coarse or small body's short chain: sit s3's carve, 90
+        # nodes a leg) gives no profile, only the grid's noise
+        if ref <= 0 or order.size / n_bins < p.runon_min_bin_layers * ref:
             continue
         cover = own / np.maximum(body, 1e-12)
         # in a thicker part: a wide section that the chain shares with another part (a section the chain fills
