@@ -504,6 +504,51 @@ class SegmentParams:
     bent_tube_factor: float = 1.5
     """... nodes within this many ``rt`` of the axis are the tube (M's ``extend_tube_factor`` is 1.2: run
     s1's thigh then gives 435 of 826 voxels, at 1.5 641)."""
+    # --- run-on cut (``segment/_run_on.py``) -------------------------------------
+    runon_cut: bool = False
+    """Cut back a grown Type 1 chain where it ran on into a thicker part: off a lattice aligned with the body
+    a leg's eigen-curve runs on smoothly past the crotch up the pelvis (T pose, default subject, body shifted
+    1 cm: leg 0.59(2070)). Per equal-count bin of the chain (``runon_step_fraction``), the body's cross-section
+    normal to the chain's local axis (the slab piece connected to the bin) against the largest cross-section
+    of the chain's own nodes over its free half; cut at the first bin of the attached ``runon_max_fraction``
+    from which on ``runon_thick_fraction`` of the bins are thicker by ``runon_area_ratio`` and hold at least
+    ``runon_min_cover`` of that section, when they are ``runon_min_fraction`` of the chain. Runs after K;
+    3-D only. Off: 24 open cases passing at trunk 0.87 / 0.90 / 0.95 (``shift.py``), aligned 2 cm 20 / 20 / 13
+    -> 20 / 20 / 12; body shifted (1, 1, 1) cm 12 / 12 / 11 -> 17 / 14 / 10; held-out lattices 17 -> 17,
+    11 -> 13, 16 -> 19 (heading 20), 15 -> 16 (2.5 cm), 9 -> 14 (1.44 cm) at 0.87. Standard suite end to end
+    85.17 / 78 / 28.0 / 116.5 -> 85.22 / 78 / 27.2 / 113.3, but nine cases lose 1.0-1.8 points of label
+    accuracy (legs cut at the crotch + 1 radius) and the aligned count at 0.95 falls by one: the lead's call."""
+    runon_step_fraction: float = 0.05
+    """... bins of this fraction of the chain's nodes."""
+    runon_slab_half: float = 1.0
+    """... the cross-section is the body's slab within this many node spacings of the bin's normal plane."""
+    runon_area_ratio: float = 2.5
+    """... a bin is in a thicker part when the body's cross-section exceeds this multiple of the limb's own
+    (legs: thigh 1.6-1.8 x the free half's largest on aligned grids, crotch 2.4-3, pelvis 3.5-4.5)."""
+    runon_min_cover: float = 0.2
+    """... and the chain holds at least this share of it (run into the part, not lying beside it: walk's
+    pressed arms hold 0.0-0.1 of the trunk's section, a leg run on into the pelvis 0.3-1.0)."""
+    runon_max_cover: float = 0.8
+    """... and at most this share (the section holds another part; a section the chain fills alone is its own
+    bend cut obliquely: run s1's elbow, 3.7 x the forearm's, cover 1.0; legs entering the pelvis 0.3-0.6)."""
+    runon_stay_ratio: float = 2.0
+    """... from the first such bin on, a bin stays in it while the body's section exceeds this multiple of the
+    limb's (with no share asked: the chain may have taken the whole part, as a_pose's leg at heading 20 deg)."""
+    runon_thick_fraction: float = 0.8
+    """... at least this share of the bins from the cut to the attached end stay in it."""
+    runon_min_fraction: float = 0.2
+    """... and they hold at least this share of the chain (a leg stopped at the crotch has 2-3 thick bins of
+    20, the slab there holding both thighs)."""
+    runon_keep_radii: float = 1.0
+    """... the chain keeps its nodes up to this many limb radii (the own section's, just before the widening)
+    past the plane where the body widens (a leg goes on past the crotch to the hip joint)."""
+    runon_min_bin_layers: float = 1.0
+    """... a chain is measured only when its bins hold at least this many layers of the limb's own largest
+    section (nodes a bin over that section's area): shorter bins are the grid's noise (small or coarse bodies:
+    the standard suite's sit s3 carve, legs of 90 nodes, lost its registration without it)."""
+    runon_max_fraction: float = 0.6
+    """... the cut is searched in the attached part of the chain, this share of its nodes (a foot's section is
+    large at the free end)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes
@@ -696,6 +741,20 @@ class SegmentParams:
                 f"SegmentParams.hand_ahead_radius, hand_ahead_length: expected > 0, hand_ahead_max_open, "
                 f"hand_ahead_min_closed in [0, 1]; got {self.hand_ahead_radius}, {self.hand_ahead_length}, "
                 f"{self.hand_ahead_max_open}, {self.hand_ahead_min_closed}"
+            )
+        if not (0 < self.runon_step_fraction <= 0.25 and min(self.runon_slab_half, self.runon_area_ratio,
+                                                              self.runon_stay_ratio) > 0
+                and min(self.runon_keep_radii, self.runon_min_bin_layers) >= 0
+                and 0 <= self.runon_min_cover <= self.runon_max_cover <= 1
+                and 0 <= self.runon_thick_fraction <= 1 and 0 < self.runon_min_fraction <= 1
+                and 0 < self.runon_max_fraction <= 1):
+            raise EigenbodyError(
+                f"SegmentParams.runon_*: expected runon_step_fraction in (0, 0.25], runon_slab_half, runon_area_ratio, "
+                f"runon_stay_ratio > 0, runon_keep_radii, runon_min_bin_layers >= 0, 0 <= runon_min_cover <= runon_max_cover <= 1, "
+                f"runon_thick_fraction in [0, 1], runon_min_fraction and runon_max_fraction in (0, 1]; got "
+                f"{self.runon_step_fraction}, {self.runon_slab_half}, {self.runon_area_ratio}, {self.runon_stay_ratio}, "
+                f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
+                f"{self.runon_min_fraction}, {self.runon_max_fraction}"
             )
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")
