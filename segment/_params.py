@@ -461,6 +461,35 @@ class SegmentParams:
     shoulder_trim_max_tube_ratio: float = 1.2
     """... and only where that stretch is a straight tube: ``R`` at most this multiple of the end radius (a
     bent arm's elbow in the stretch widens it: run 3.47 / 2.0; kept: 0.92-1.1, reach_up s2 2.21 / 2.0)."""
+    # --- the pressed upper arm given back to its chain (segment/_upperarm.py) ---
+    upper_arm_claim: bool = True
+    """Give the trunk's voxels of an upper arm pressed against the trunk (walk, run: the arm chain holds the
+    arm's outer side, a rind along the seam stays in the trunk) back to the arm's chain: the arm's tube, of
+    the radius measured on the chain's free stretch and the axis fitted to the free surface of its attached
+    half, claims the trunk's nodes inside it where the body is no deeper than the tube explains
+    (``upper_arm_*``; ``segment/_upperarm.py``). Runs after ``junction_solids`` on the finished chains, so
+    ``Segmentation.core`` (what register fits) does not see it. 3-D only. FIGURES."""
+    upper_arm_min_contact: float = 0.3
+    """... only a chain whose attached half (ranks 0.5-0.9 from its free end) has at least this fraction of its
+    nodes touching the trunk (pressed along its length; a raised arm meets the trunk at its end only)."""
+    upper_arm_max_free_contact: float = 0.5
+    """... and whose free stretch (ranks 0.25-0.5, where the arm's radius is measured) has at most this fraction
+    of its nodes touching the trunk (an arm pressed along its whole length, arms_at_sides, has no free stretch
+    to measure its radius on: 0.65-0.92 there, the arms then took trunk and thigh voxels, 0.98 -> 0.91)."""
+    upper_arm_max_radius_fraction: float = 0.45
+    """... only a chain whose free-stretch radius is at most this fraction of the body's largest inscribed
+    radius (arms, not legs)."""
+    upper_arm_max_tilt_deg: float = 15.0
+    """... and only where the fitted axis lies within this angle of the attached half's principal axis (and
+    within one radius of its centroid)."""
+    upper_arm_margin: float = 0.5
+    """... a trunk node is in the tube when it lies less than the radius plus this many node spacings from the
+    fitted axis ..."""
+    upper_arm_reach: float = 6.0
+    """... between the attached half's median site and this many node spacings past the chain's end ..."""
+    upper_arm_tol: float = 1.2
+    """... and the body's depth there less the tube's (radius - distance from the axis), averaged over the node
+    and its grid neighbours, is at most this many node spacings."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes

@@ -23,6 +23,7 @@ from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._shoulder import trim_to_tube
 from ._solids import redecide_junctions
 from ._spline import fit_curve, grow_chains
+from ._upperarm import claim_pressed_upper_arms
 
 __all__ = ["segment_grid", "segment_nodes", "build_end_graph", "local_thin_mask"]
 
@@ -316,7 +317,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     # The junction re-decision (departures O and S) runs on the finished chains; what it changes is kept
     # apart from the chains as grown (``Segmentation.core``), on which register fits its geometry.
     core_state = None
-    if (p.fork_chains or p.junction_solids) and idx.shape[1] == 3:
+    if (p.fork_chains or p.junction_solids or p.upper_arm_claim) and idx.shape[1] == 3:
         core_state = (segid.copy(), site.copy())
         depth = _node_depth(idx) if depth is None else depth
         if p.fork_chains:
@@ -325,6 +326,9 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         if p.junction_solids:
             # each voxel near a limb's junction to the solid (limb tube or trunk) it lies deepest in (S)
             info["junction_solids"] = redecide_junctions(idx, W, segid, site, types, n_grown, depth, p)
+        if p.upper_arm_claim:
+            # the rind of a pressed upper arm left in the trunk, back to the arm's chain (segment/_upperarm.py)
+            info["upper_arm_claim"] = claim_pressed_upper_arms(idx, W, segid, site, types, n_grown, depth, p)
     segments = tuple(
         _make_segment(i, types[i], np.flatnonzero(segid == i), site, pts, Y, p) for i in range(len(types))
     )

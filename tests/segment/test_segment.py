@@ -134,9 +134,11 @@ def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
 def test_arm_meeting_the_trunk_at_its_side_is_joined(shapes):
     # run, default subject: the trunk's curve ends at one shoulder, so the other arm's shoulder end is 0.36 m
     # from the nearest trunk curve end (end-cap gap 0.26 m > 0.10 m) but 0.05 m from the trunk's voxels, 0.21 m
-    # along its curve from that end: departure N (side_join_voxels) joins it to that end
+    # along its curve from that end: departure N (side_join_voxels) joins it to that end. (With upper_arm_claim
+    # the trunk gives the other arm's pressed upper arm back, its curve ends at the neck and the head joins
+    # end to end: N is measured without it.)
     idx, pts, lab = shapes.synth_body("run")
-    seg = shapes.segment_body("run")
+    seg = shapes.segment_body("run", params=NO_CLAIM)
     part = {s.segment_id: int(np.bincount(lab[s.nodes]).argmax()) for s in seg.segments}
     side = [c for c in seg.end_graph.connections if np.isfinite(c.side_arc_m)]
     # (the head's end meets the trunk's side too since O gave the trunk's bottom to the legs and its curve
@@ -150,7 +152,7 @@ def test_arm_meeting_the_trunk_at_its_side_is_joined(shapes):
     arm = seg.segments[c.a.segment_id]
     assert arm.ends_world[c.a.end][2] > arm.ends_world[1 - c.a.end][2]
     # without it that arm is joined to nothing
-    off = segment_nodes(idx, pts, SegmentParams(side_join_voxels=0))
+    off = segment_nodes(idx, pts, SegmentParams(side_join_voxels=0, upper_arm_claim=False))
     arm_off = [s.segment_id for s in off.segments if np.bincount(lab[s.nodes]).argmax() == 3]
     assert len(arm_off) == 1
     assert not any(arm_off[0] in (k.a.segment_id, k.b.segment_id) for k in off.end_graph.connections)
@@ -277,6 +279,8 @@ def test_contact_pose_separates_the_arms(shapes, subject):
 
 
 NO_EXTENSION = SegmentParams(extend_chains=False)  # departure M switched off
+NO_EXTENSION_NO_CLAIM = SegmentParams(extend_chains=False, upper_arm_claim=False)
+NO_CLAIM = SegmentParams(upper_arm_claim=False)  # segment/_upperarm.py switched off
 
 
 def test_arm_chain_is_continued_along_the_upper_arm(shapes):
@@ -293,8 +297,9 @@ def test_arm_chain_is_continued_along_the_upper_arm(shapes):
         assert len(mine) == 1 and mine[0][3] >= 0.95 and mine[0][1] >= 0.8 * np.sum(lab == arm), table
     trunk = [t for t in table if t[2] == 1]
     assert len(trunk) == 1 and trunk[0][3] >= TRUNK_PURITY_FLOOR, table
-    # without it one arm's chain stops at half the arm and the trunk keeps the rest (trunk 0.84)
-    off = shapes.purity_table(shapes.segment_body("walk", params=NO_EXTENSION), lab)
+    # without it one arm's chain stops at half the arm and the trunk keeps the rest (trunk 0.84; with
+    # upper_arm_claim, which gives the pressed arm's rind back to any arm chain, off too: M alone is measured)
+    off = shapes.purity_table(shapes.segment_body("walk", params=NO_EXTENSION_NO_CLAIM), lab)
     assert min(t[1] / np.sum(lab == t[2]) for t in off if t[2] in (3, 4)) < 0.6, off
     assert [t[3] for t in off if t[2] == 1][0] < TRUNK_PURITY_FLOOR, off
 

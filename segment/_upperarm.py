@@ -1,0 +1,200 @@
+"""The upper arm pressed into the trunk given back to its arm chain (``upper_arm_claim``).
+
+In walk and run the swinging upper arm lies pressed against the trunk: the
+arm chain holds the arm's outer side, and a rind of the arm along the seam
+(1-3 node spacings deep, beside the chain's attached half) stays in the trunk
+(57-150 voxels an arm at 2 cm). The arm there is still a round tube whose
+outer side is the body's surface, so its axis can be found from that surface
+alone:
+
+* **the arm's radius** ``R``, measured on the chain's free stretch (its nodes
+  ranked 0.25-0.5 from the free end: on a cylinder every voxel has distance
+  from the axis + body depth = ``R``; their median);
+* **the arm's axis** along the chain's attached half, fitted (robust least
+  squares) so that the half's *free* surface nodes (body depth 1, no trunk
+  neighbour) lie ``R - 0.5`` from it: the cylinder of the arm's own radius
+  through its visible surface, not the principal axis of the chain's nodes,
+  which lies off-centre towards the outside;
+* a trunk node is the arm's when it lies in that tube (``perp < R +
+  upper_arm_margin``, along the attached half up to ``upper_arm_reach`` past
+  the chain's end) and the body there is not much deeper than the tube
+  explains: the body depth less the tube's ``R - perp``, averaged over the
+  node and its grid neighbours, at most ``upper_arm_tol`` (the trunk's
+  voxels inside the tube lie where the trunk is the deeper solid); what is
+  claimed must be connected to the chain through claimed nodes.
+
+The trunk is the largest segment that was not grown (as departure S). Only
+a chain that is not one of a fork's two (departure O's legs), is thin (``R``
+at most ``upper_arm_max_radius_fraction`` of the body's largest inscribed
+radius: arms, not heads), whose attached half lies along the trunk (at least
+``upper_arm_min_contact`` of its nodes ranked 0.5-0.9 have a trunk neighbour:
+pressed, not a raised arm meeting the shoulder at its end) while its free
+stretch does not (at most ``upper_arm_max_free_contact``: an arm pressed
+along its whole length, arms_at_sides, has no free stretch to measure) is
+treated, and only where the fit is a tube along the chain (the fitted axis
+within ``upper_arm_max_tilt_deg`` of the half's principal axis and within
+``R`` of its centroid).
+
+Known weakness: past the chain's end (``upper_arm_reach``) the tube is
+extrapolated, and where the trunk's surface there is shallow (the shoulder's
+top) it takes a few trunk voxels (run, default subject: 8 of 115 claimed).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import least_squares
+
+from ._fork import find_forks
+from ._params import SegmentParams
+
+
+def _perp_frame(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    e1 = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(a, e1)
+
+
+def _arm_tube(X: np.ndarray, depth: np.ndarray, order: np.ndarray, touch: np.ndarray) -> dict | None:
+    """Radius and fitted axis of a chain's attached half (``order``: free end first; ``touch``: trunk contact)."""
+    m = order.size
+    free = order[int(0.25 * m): m // 2]
+    up = order[m // 2:]
+    if free.size < 10 or up.size < 20:
+        return None
+    cf = X[free].mean(axis=0)
+    af = np.linalg.svd(X[free] - cf, full_matrices=False)[2][0]
+    df = X[free] - cf
+    R = float(np.median(np.linalg.norm(df - (df @ af)[:, None] * af, axis=1) + depth[free]))
+    c = X[up].mean(axis=0)
+    a = np.linalg.svd(X[up] - c, full_matrices=False)[2][0]
+    q = max(1, m // 10)
+    if (X[order[-q:]].mean(axis=0) - X[order[:q]].mean(axis=0)) @ a < 0:
+        a = -a
+    e1, e2 = _perp_frame(a)
+    surf = up[(depth[up] <= 1.0) & ~touch[m // 2:]]
+    if surf.size < 12:
+        return None
+
+    def axis_of(x):
+        d = a + x[2] * e1 + x[3] * e2
+        return c + x[0] * e1 + x[1] * e2, d / np.linalg.norm(d)
+
+    def res(x):
+        p0, d = axis_of(x)
+        v = X[surf] - p0
+        return np.linalg.norm(v - (v @ d)[:, None] * d, axis=1) - (R - 0.5)
+
+    x = least_squares(res, np.zeros(4), loss="soft_l1", f_scale=0.5).x
+    p0, d = axis_of(x)
+    shift = float(np.hypot(x[0], x[1]))
+    tilt = float(np.degrees(np.arccos(min(1.0, abs(float(d @ a))))))
+    s_chain = (X[order] - p0) @ d
+    return {"R": R, "point": p0, "axis": d, "shift": shift, "tilt_deg": tilt,
+            "s_lo": float(np.median(s_chain)), "s_end": float(s_chain.max())}
+
+
+def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, types,
+                             n_grown: int, depth: np.ndarray, p: SegmentParams) -> list:
+    """Give the trunk's nodes of each pressed upper arm's tube back to the arm's chain (in place).
+
+    Parameters
+    ----------
+    idx : (n, 3) int
+        Grid index of each node (3-D only; 2-D input is left as it is).
+    W : (n, n) sparse
+        The grid graph of the nodes.
+    segid, site : (n,) int64, (n,) float64
+        Segment id and site value per node (-1 / NaN unassigned); modified in place.
+    types : sequence of int
+        Segment type (1 or 2) per segment id (the two chains of a fork, departure O's legs, are skipped).
+    n_grown : int
+        Ids below this are grown chains; the trunk is the largest segment of the others (as departure S).
+    depth : (n,) float
+        Body depth of each node (node spacings, 1 at the surface).
+    p : SegmentParams
+
+    Returns
+    -------
+    list of dict
+        Per chain looked at: ``chain``, ``radius`` (``R``, node spacings), ``contact`` (fraction of its
+        attached half touching the trunk), ``shift`` / ``tilt_deg`` (the fitted axis against the half's
+        principal axis), ``gained`` (trunk nodes it took; 0 where a gate failed) and ``why`` ("" or the gate).
+    """
+    if idx.shape[1] != 3 or not np.any(segid >= n_grown):
+        return []
+    nseg = int(segid.max()) + 1
+    sizes = np.bincount(segid[segid >= 0], minlength=nseg)
+    trunk = n_grown + int(np.argmax(sizes[n_grown:]))
+    X = idx.astype(np.float64)
+    tnodes = segid == trunk
+    body_r = float(depth.max())
+    ti = np.flatnonzero(tnodes)
+    Wt = W[ti][:, ti].tocsr()
+    deg_t = np.asarray(Wt.sum(axis=1)).ravel() + 1.0
+    legs = {c for f in find_forks(X, depth, segid, site, types, n_grown, p)[1] for c in f[:2]}
+    out = []
+    for c in range(nseg):
+        if c == trunk or c in legs:
+            continue
+        nodes = np.flatnonzero(segid == c)
+        if nodes.size < 40:
+            continue
+        order = nodes[np.argsort(site[nodes], kind="stable")]
+        touch = np.asarray(W[order] @ tnodes.astype(np.float64)).ravel() > 0
+        q = max(1, order.size // 10)
+        if touch[:q].sum() > touch[-q:].sum():
+            order, touch = order[::-1], touch[::-1]
+        m = order.size
+        contact = float(touch[m // 2: int(0.9 * m)].mean()) if int(0.9 * m) > m // 2 else 0.0
+        free_contact = float(touch[int(0.25 * m): m // 2].mean()) if m // 2 > int(0.25 * m) else 1.0
+        rec = {"chain": int(c), "radius": 0.0, "contact": round(contact, 2), "free_contact": round(free_contact, 2),
+               "shift": 0.0, "tilt_deg": 0.0, "gained": 0, "why": ""}
+        out.append(rec)
+        if contact < p.upper_arm_min_contact:
+            rec["why"] = "not pressed"
+            continue
+        if free_contact > p.upper_arm_max_free_contact:
+            rec["why"] = "no free stretch"
+            continue
+        t = _arm_tube(X, depth, order, touch)
+        if t is None:
+            rec["why"] = "too few nodes"
+            continue
+        rec.update(radius=round(t["R"], 2), shift=round(t["shift"], 2), tilt_deg=round(t["tilt_deg"], 1))
+        if t["R"] > p.upper_arm_max_radius_fraction * body_r:
+            rec["why"] = "thick"
+            continue
+        if t["tilt_deg"] > p.upper_arm_max_tilt_deg or t["shift"] > t["R"]:
+            rec["why"] = "no tube"
+            continue
+        v = X[ti] - t["point"]
+        s = v @ t["axis"]
+        perp = np.linalg.norm(v - s[:, None] * t["axis"], axis=1)
+        ex = depth[ti] - (t["R"] - perp)
+        ex = (Wt @ ex + ex) / deg_t
+        ok = ((s >= t["s_lo"]) & (s <= t["s_end"] + p.upper_arm_reach) & (perp < t["R"] + p.upper_arm_margin)
+              & (ex <= p.upper_arm_tol))
+        ok = ok & (segid[ti] == trunk)  # not taken by an earlier chain
+        cand = np.zeros(segid.size, bool)
+        cand[ti[ok]] = True
+        # connected to the chain through claimed nodes; each takes the site value of the node it is reached from
+        reach = segid == c
+        front = order
+        gained = []
+        while front.size:
+            sub = W[front].tocoo()
+            nb, src = sub.col, front[sub.row]
+            keep = cand[nb] & ~reach[nb]
+            nb, src = nb[keep], src[keep]
+            nb, first = np.unique(nb, return_index=True)
+            site[nb] = site[src[first]]
+            reach[nb] = True
+            gained.append(nb)
+            front = nb
+        g = np.concatenate(gained) if gained else np.zeros(0, np.int64)
+        segid[g] = c
+        tnodes[g] = False
+        rec["gained"] = int(g.size)
+    return out
