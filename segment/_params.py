@@ -468,17 +468,25 @@ class SegmentParams:
     the radius measured on the chain's free stretch and the axis fitted to the free surface of its attached
     half, claims the trunk's nodes inside it where the body is no deeper than the tube explains
     (``upper_arm_*``; ``segment/_upperarm.py``). Runs after ``junction_solids`` on the finished chains, so
-    ``Segmentation.core`` (what register fits) does not see it. 3-D only. FIGURES."""
+    ``Segmentation.core`` (what register fits) does not see it. 3-D only. Exact voxels, 2 cm, 80 synth cases
+    (20 poses x default, 1, 2, 3): 34 change, every trunk chain purer (walk 0.930 -> 0.950, walk s1 0.913 ->
+    0.946, s2 0.910 -> 0.943, s3 0.904 -> 0.967, run 0.922 -> 0.955, stand s1 0.933 -> 0.959, kneel s2 0.940 ->
+    0.984); the 53 arm chains that change gain 3306 arm voxels and 87 others, none falls below 0.95 that was
+    above (lowest: walk s3 1.000 -> 0.962, run 1.000 -> 0.969, hand_on_knee 0.961 -> 0.953). The 24 open cases
+    pass the six-chain test at trunk 0.87 / 0.90 / 0.93 / 0.95: 20 / 20 / 14 / 13 -> 20 / 20 / 18 / 15 (run and
+    walk s3 reach 0.95). Standard suite end to end: identical (register reads the core). Cost 6-55 ms a body."""
     upper_arm_min_contact: float = 0.3
     """... only a chain whose attached half (ranks 0.5-0.9 from its free end) has at least this fraction of its
-    nodes touching the trunk (pressed along its length; a raised arm meets the trunk at its end only)."""
+    nodes touching the trunk (pressed along its length; a raised arm meets the trunk at its end only). Walk's
+    pressed arms: 0.33-0.71 (walk s3 0.33 / 0.37, left out at 0.4); legs 0.03-0.13, heads 0."""
     upper_arm_max_free_contact: float = 0.5
     """... and whose free stretch (ranks 0.25-0.5, where the arm's radius is measured) has at most this fraction
     of its nodes touching the trunk (an arm pressed along its whole length, arms_at_sides, has no free stretch
     to measure its radius on: 0.65-0.92 there, the arms then took trunk and thigh voxels, 0.98 -> 0.91)."""
     upper_arm_max_radius_fraction: float = 0.45
     """... only a chain whose free-stretch radius is at most this fraction of the body's largest inscribed
-    radius (arms, not legs)."""
+    radius (exact voxels: arms 0.34-0.45, legs 0.45-0.46; on carves arms 0.36-0.41, legs 0.41-0.44: the legs are
+    told apart by being a fork's two chains, departure O, which are skipped)."""
     upper_arm_max_tilt_deg: float = 15.0
     """... and only where the fitted axis lies within this angle of the attached half's principal axis (and
     within one radius of its centroid)."""
@@ -486,10 +494,20 @@ class SegmentParams:
     """... a trunk node is in the tube when it lies less than the radius plus this many node spacings from the
     fitted axis ..."""
     upper_arm_reach: float = 6.0
-    """... between the attached half's median site and this many node spacings past the chain's end ..."""
+    """... between the attached half's median site and this many node spacings past the chain's end (one pass:
+    at 1.0 walk s3's trunk 0.913, run's 0.934; at 6.0 0.927 and 0.948, run's arm 1.00 -> 0.98: past the end the
+    tube is extrapolated and takes the shoulder's top, 8 trunk voxels there) ..."""
     upper_arm_tol: float = 1.2
     """... and the body's depth there less the tube's (radius - distance from the axis), averaged over the node
-    and its grid neighbours, is at most this many node spacings."""
+    and its grid neighbours, is at most this many node spacings (the arm's rind along the seam lies 0.6-2.0
+    spacings deeper than its tube, the trunk's voxels in the tube as much: at 1.3 crouch s1's arms 0.955 ->
+    0.943, sit s2's 0.994 -> 0.985, walk 0.950 -> 0.951; at 1.6 walk s1's and s3's arms 0.94)."""
+    upper_arm_passes: int = 3
+    """... the claim is made this many times, each pass refitting the arm's tube (its axis on the attached
+    half's free surface) on the chain with what the passes before claimed; it stops early when a pass takes
+    nothing. Trunk purity at 1 / 2 / 3 passes: walk 0.949 / 0.950 / 0.950, walk s1 0.938 / 0.946 / 0.946, s3
+    0.927 / 0.952 / 0.967 (its arm 0.973 / 0.955 / 0.962), run 0.948 / 0.955 / 0.955; 5 passes change only walk
+    s3 (0.969) and crouch s1 (arms still growing, 0.95-0.96)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes
@@ -653,7 +671,7 @@ class SegmentParams:
                 f"SegmentParams.junction_trunk_model: expected 'depth' or 'crease', got {self.junction_trunk_model!r}"
             )
         for name in ("start_norm_fallback_rank", "strand_max_degree", "thin_part_neck_conductance",
-                     "thin_part_join_hops"):
+                     "thin_part_join_hops", "upper_arm_passes"):
             if getattr(self, name) < 0:
                 raise EigenbodyError(f"SegmentParams.{name}: expected >= 0, got {getattr(self, name)}")
         if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,

@@ -120,8 +120,25 @@ def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarra
     list of dict
         Per chain looked at: ``chain``, ``radius`` (``R``, node spacings), ``contact`` (fraction of its
         attached half touching the trunk), ``shift`` / ``tilt_deg`` (the fitted axis against the half's
-        principal axis), ``gained`` (trunk nodes it took; 0 where a gate failed) and ``why`` ("" or the gate).
+        principal axis), ``gained`` (trunk nodes it took over all passes; 0 where a gate failed) and ``why``
+        ("" or the gate), as measured in the first pass; ``passes`` lists the nodes gained per pass.
     """
+    out: dict = {}
+    for _ in range(p.upper_arm_passes):
+        got = _claim_once(idx, W, segid, site, types, n_grown, depth, p)
+        for r in got:
+            if r["chain"] not in out:
+                out[r["chain"]] = dict(r, passes=[])
+            out[r["chain"]]["passes"].append(r["gained"])
+        if not any(r["gained"] for r in got):
+            break
+    for r in out.values():
+        r["gained"] = int(sum(r["passes"]))
+    return list(out.values())
+
+
+def _claim_once(idx, W, segid, site, types, n_grown, depth, p):
+    """One pass of :func:`claim_pressed_upper_arms` (the tube refitted on the chains as they are now)."""
     if idx.shape[1] != 3 or not np.any(segid >= n_grown):
         return []
     nseg = int(segid.max()) + 1
