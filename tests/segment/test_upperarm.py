@@ -126,3 +126,12 @@ def test_2d_input_is_untouched(shapes):
     idx, _ = shapes.paper_2d_example()
     seg = segment_nodes(idx, idx.astype(float))
     assert not seg.info.get("upper_arm_claim")
+
+
+def test_run_and_walk_s3_trunks_reach_the_issues_purity(shapes):
+    # the two _TRUNK_SHORT cases the rule lifts to the issue's 0.95 (without it: 0.922 and 0.904)
+    for pose, subject in (("run", None), ("walk", 3)):
+        _, _, lab = shapes.synth_body(pose, 0.02, subject)
+        t_off, _, _, _ = _trunk_and_arms(shapes.segment_body(pose, 0.02, subject, OFF), lab)
+        t_on, _, arms, _ = _trunk_and_arms(shapes.segment_body(pose, 0.02, subject), lab)
+        assert t_off < 0.93 and t_on >= 0.95 and len(arms) == 2 and min(arms) >= 0.95, (pose, t_off, t_on, arms)
