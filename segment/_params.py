@@ -474,7 +474,7 @@ class SegmentParams:
     0.984); the 53 arm chains that change gain 3306 arm voxels and 87 others, none falls below 0.95 that was
     above (lowest: walk s3 1.000 -> 0.962, run 1.000 -> 0.969, hand_on_knee 0.961 -> 0.953). The 24 open cases
     pass the six-chain test at trunk 0.87 / 0.90 / 0.93 / 0.95: 20 / 20 / 14 / 13 -> 20 / 20 / 18 / 15 (run and
-    walk s3 reach 0.95). Standard suite end to end: identical (register reads the core). Cost 6-55 ms a body."""
+    walk s3 reach 0.95). Standard suite end to end: identical (register reads the core). Cost 2-33 ms a body."""
     upper_arm_min_contact: float = 0.3
     """... only a chain whose attached half (ranks 0.5-0.9 from its free end) has at least this fraction of its
     nodes touching the trunk (pressed along its length; a raised arm meets the trunk at its end only). Walk's

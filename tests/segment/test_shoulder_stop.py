@@ -92,10 +92,12 @@ TYPE2 = SegmentParams(extend_type2_chains=True)
 def test_pressed_upper_arm_is_followed_by_the_longer_retry(shapes):
     # walk, random_subject(3): the chain's own ball stops the continuation after 4.6 r (a layer of 4 thin nodes
     # of 9, all arm) where the upper arm presses into the trunk; the trunk's ball follows it for 9.8 r
-    # (extend_retry_longer, off by default: on the standard suite's carves it costs kneel s4's registration)
+    # (extend_retry_longer, off by default: on the standard suite's carves it costs kneel s4's registration).
+    # Measured with upper_arm_claim off: that rule gives this pressed upper arm back without M (arm 3 314)
     idx, pts, lab = shapes.synth_body("walk", 0.02, 3)
-    off = shapes.chains_by_label(shapes.segment_body("walk", 0.02, 3), lab)
-    on = shapes.chains_by_label(segment_nodes(idx, pts, LONGER), lab)
+    off = shapes.chains_by_label(shapes.segment_body("walk", 0.02, 3, SegmentParams(upper_arm_claim=False)), lab)
+    on = shapes.chains_by_label(segment_nodes(idx, pts, SegmentParams(extend_retry_longer=True,
+                                                                      upper_arm_claim=False)), lab)
     assert sorted(on) == sorted(off) == [1, 2, 3, 4, 5, 6]
     assert on[3][0] >= off[3][0] + 40 and on[4][0] >= off[4][0] + 15, (on, off)
     assert all(on[k][1] >= 0.95 for k in (3, 4)), on
