@@ -505,7 +505,7 @@ class SegmentParams:
     """... nodes within this many ``rt`` of the axis are the tube (M's ``extend_tube_factor`` is 1.2: run
     s1's thigh then gives 435 of 826 voxels, at 1.5 641)."""
     # --- run-on cut (``segment/_run_on.py``) -------------------------------------
-    runon_cut: bool = False
+    runon_cut: bool = True
     """Cut back a grown Type 1 chain where it ran on into a thicker part: off a lattice aligned with the body
     a leg's eigen-curve runs on smoothly past the crotch up the pelvis (T pose, default subject, body shifted
     1 cm: leg 0.59(2070)). Per equal-count bin of the chain (``runon_step_fraction``), the body's cross-section

@@ -14,24 +14,29 @@ import pytest
 
 
 @functools.cache
-def synth_body(pose: str, voxel_size_m: float = 0.02, subject: int | None = None):
-    """(node_index (n,3) int64, points_world (n,3), labels (n,) uint8) of a voxelised synth body."""
+def synth_body(pose: str, voxel_size_m: float = 0.02, subject: int | None = None,
+               position_m: tuple = (0.0, 0.0, 0.0)):
+    """(node_index (n,3) int64, points_world (n,3), labels (n,) uint8) of a voxelised synth body.
+
+    ``position_m`` (metres) moves the body on ``synth.voxelize_body``'s lattice, which is aligned with multiples of
+    the voxel size: at the origin the lattice is mirror-symmetric about the body's sagittal plane."""
     import synth
 
     sub = synth.default_subject() if subject is None else synth.random_subject(subject)
-    body = synth.pose_body(sub, pose)
+    body = synth.pose_body(sub, pose, position_m=tuple(position_m))
     origin, occ, lab = synth.voxelize_body(body, voxel_size_m)
     idx = np.argwhere(occ).astype(np.int64)
     return idx, origin + voxel_size_m * idx, lab[occ]
 
 
 @functools.cache
-def segment_body(pose: str, voxel_size_m: float = 0.02, subject: int | None = None, params=None):
+def segment_body(pose: str, voxel_size_m: float = 0.02, subject: int | None = None, params=None,
+                 position_m: tuple = (0.0, 0.0, 0.0)):
     """``segment.segment_nodes`` of :func:`synth_body` (cached: several tests segment the same body with the
     same parameters; the returned Segmentation must not be modified)."""
     from segment import segment_nodes
 
-    idx, pts, _ = synth_body(pose, voxel_size_m, subject)
+    idx, pts, _ = synth_body(pose, voxel_size_m, subject, tuple(position_m))
     return segment_nodes(idx, pts, params)
 
 

@@ -55,13 +55,16 @@ def test_only_the_legs_are_a_fork(shapes):
 def test_a_leg_chain_already_in_the_pelvis_is_not_continued(shapes):
     # T pose, random subject 2 (thin, narrow hips): the leg chains' end zones already hold 41 pelvis voxels
     # each (their depth exceeds the thigh's tube: 90th percentile 1.43 node spacings > fork_max_end_excess);
-    # continuing them would take the pelvis (legs 0.954 -> 0.89). They are left as they are.
+    # continuing them would take the pelvis (legs 0.954 -> 0.89). They are left as they are. (With departure Z,
+    # runon_cut, on, those end zones are cut back to the thighs and O continues them: the gate is tested here on
+    # the chains as they are without Z.)
     idx, pts, lab = shapes.synth_body("t_pose", 0.02, 2)
-    on = shapes.segment_body("t_pose", 0.02, 2, params=FORK)
-    off = shapes.segment_body("t_pose", 0.02, 2, params=NO_FORK)
+    no_z = dict(runon_cut=False, junction_solids=False)
+    on = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(fork_chains=True, **no_z))
+    off = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(fork_chains=False, **no_z))
     assert on.info["fork_chains"] == []
     assert np.array_equal(on.segment_id, off.segment_id)
-    loose = SegmentParams(fork_chains=True, fork_max_end_excess=2.0)
+    loose = SegmentParams(fork_chains=True, fork_max_end_excess=2.0, runon_cut=False)
     loose = shapes.chains_by_label(shapes.segment_body("t_pose", 0.02, 2, params=loose), lab)
     assert min(loose[5][1], loose[6][1]) < 0.95, loose
 

@@ -14,13 +14,15 @@ LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
 # asserts the issue's 0.95 for the trunk, except where the trunk still holds the upper arms (below).
 TRUNK_PURITY = 0.95
 TRUNK_PURITY_FLOOR = 0.89  # the cases of _TRUNK_SHORT, and the other tests' bodies with a hanging arm
-# Open cases whose trunk is pure to 0.89 but not 0.95 (measured, O and S on): the swinging arms of walk and run
-# hang against the trunk and the upper arm lies in it (the trunk keeps 57-150 voxels of an arm); reach up,
-# subject 1: the truth's shoulder boundary lies 2.5 layers past the arm chains' ends (127 + 127 arm voxels; the
-# default subject's 0.5 layers leave 41 + 41, and its trunk holds 0.950)
+# Open cases whose trunk is pure to 0.89 but not 0.95 (measured, O, S, Z and AA on): the swinging arms of walk and
+# run hang against the trunk; AA (upper_arm_claim) gives back most of the upper arm lying in it (run and walk s3
+# reach 0.95 since), and what the trunk keeps is mostly the legs' tops (walk: 105 + 36 leg voxels) and 13-41 voxels
+# an arm along the seam; reach up, subject 1: the truth's shoulder boundary lies 2.5 layers past the arm chains'
+# ends (127 + 127 arm voxels); reach up and run, subject 2: Z (runon_cut) cuts the legs back to the crotch plus one
+# radius and the trunk keeps the thighs' tops (reach up s2 0.960 -> 0.936, legs 0.95 -> 0.99)
 _TRUNK_SHORT = {
-    ("walk", None): 0.930, ("run", None): 0.922, ("walk", 1): 0.913, ("reach_up", 1): 0.921,
-    ("walk", 2): 0.910, ("run", 2): 0.912, ("walk", 3): 0.904, ("run", 3): 0.915,
+    ("walk", None): 0.948, ("walk", 1): 0.946, ("reach_up", 1): 0.921, ("walk", 2): 0.932,
+    ("run", 2): 0.899, ("reach_up", 2): 0.936, ("run", 3): 0.919,
 }
 
 
@@ -86,7 +88,8 @@ def test_paper_2d_example(shapes):
 # run, default, since departure N (side_join_voxels) also joins its arm that meets the trunk at its side;
 # walk, 1 since O and S are on (trunk 0.856 -> 0.912); run, 3 since departure V (hand_free_end) makes its Type 2
 # arm chain, whose hand touches the thigh, a Type 1 chain continued to the hand (4:1.00(195) -> 4:0.98(273),
-# trunk 0.892 -> 0.915)
+# trunk 0.892 -> 0.915); run, 2 since departure X (continued_trim) holds M's continuation to its own tube (arm
+# 4:0.922(320) -> 0.958(308))
 _OPEN_FAILS = {
     ("t_pose", 2): "arms 0.91: on this thin subject the arm chains overshoot into the trunk's shoulder by two "
                    "layers, where the body's depth is what the arm's tube explains (docs/segment.md, H)",
@@ -95,9 +98,6 @@ _OPEN_FAILS = {
                 "first mode is the 8th eigenvector, 0.74 of its energy there, <= 0.07 in the first six) and leg "
                 "6's thigh stays in the trunk (the chain holds 579 of 1405); the arm-trunk contact is 665 edges at "
                 "ratios <= 3.04 and the arm-thigh one 52 at <= 2.32, under departure G's 4: no cut opens the loop",
-    ("run", 2): "arm 4:0.922(320): its continuation (M) runs on past the shoulder joint into the trunk's "
-                "shoulder (25 trunk voxels; shoulder_trim gives back the 8 outside its tube, the rest lie in it, "
-                "as thin as the arm and no deeper than its tube; without M 4:1.00(245))",
 }
 OPEN_CASES = [
     pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OPEN_FAILS[(pose, sub)])]
@@ -108,8 +108,45 @@ OPEN_CASES = [
 
 @pytest.mark.parametrize(("pose", "subject"), OPEN_CASES)
 def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
-    idx, pts, lab = shapes.synth_body(pose, 0.02, subject)
-    seg = shapes.segment_body(pose, 0.02, subject)
+    _check_six_pure_chains(shapes, pose, subject, (0.0, 0.0, 0.0))
+
+
+# The same checks with the body moved off the lattice's mirror plane: synth.voxelize_body's lattice is aligned with
+# multiples of the voxel size, so at the origin the left and right limbs are the same voxels mirrored and their
+# eigenpairs exactly degenerate, which no capture is; every default was measured there (docs/segment.md, "Off the
+# aligned lattice"). Cases that do not hold yet, with their figures (label:purity(size)) at this offset:
+OFF_LATTICE_M = (0.01, 0.01, 0.01)
+_OFF_LATTICE_FAILS = {  # trunk floors as on the aligned lattice; leg tops: Z cuts legs back to the crotch + 1 radius
+    ("run", None): "trunk 1:0.94(3686): holds {'leg5': 53, 'leg6': 102}",
+    ("reach_up", None): "trunk 1:0.94(3758): holds {'arm3': 49, 'arm4': 49, 'leg6': 61}",
+    ("a_pose", 1): "trunk 1:0.93(4968): holds {'head2': 52, 'arm3': 103, 'arm4': 103}",
+    ("walk", 1): "arm 3:0.94(492): 30 trunk voxels (shoulder)",
+    ("run", 1): "trunk 1:0.78(5869): holds {'arm4': 172, 'leg5': 173, 'leg6': 838}",
+    ("t_pose", 2): "arm 3:0.94(348): 22 trunk voxels (shoulder); arm 4:0.94(348): 22 trunk voxels "
+                   "(shoulder); trunk 1:0.88(2910): holds {'leg5': 173, 'leg6': 173}",
+    ("a_pose", 2): "trunk 1:0.87(2910): holds {'head2': 30, 'leg5': 169, 'leg6': 169}",
+    ("walk", 2): "head 2:0.94(370): 22 trunk voxels (neck)",
+    ("reach_up", 2): "trunk 1:0.87(2890): holds {'leg5': 159, 'leg6': 159}",
+    ("walk", 3): "arm 3:0.95(324): 17 trunk voxels (shoulder); head 2:0.88(438): 54 trunk voxels (neck)",
+    ("run", 2): "the trunk is a Type 2 segment 1:0.90(2874) whose skeleton curve is 1.70 m long, over the "
+                "test's 1.2 m bound for a chain's curve",
+    ("run", 3): "trunk 1:0.78(3688): holds {'head2': 39, 'arm4': 150, 'leg5': 114, 'leg6': 493}",
+}
+OFF_LATTICE_CASES = [
+    pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OFF_LATTICE_FAILS[(pose, sub)])]
+                 if (pose, sub) in _OFF_LATTICE_FAILS else [], id=f"{pose}-{'default' if sub is None else sub}")
+    for sub in (None, 1, 2, 3) for pose in OPEN_POSES
+]
+
+
+@pytest.mark.parametrize(("pose", "subject"), OFF_LATTICE_CASES)
+def test_open_pose_off_the_lattice_gives_six_pure_chains(shapes, pose, subject):
+    _check_six_pure_chains(shapes, pose, subject, OFF_LATTICE_M)
+
+
+def _check_six_pure_chains(shapes, pose, subject, position_m):
+    idx, pts, lab = shapes.synth_body(pose, 0.02, subject, position_m)
+    seg = shapes.segment_body(pose, 0.02, subject, None, position_m)
     assert seg.ok, seg.message
     table = shapes.purity_table(seg, lab)
     assert len(seg.segments) == 6, table
@@ -537,13 +574,20 @@ def test_chain_cutting_the_trunk_in_two_is_trimmed():
         assert seg.ok, seg.message
         return seg, _majority_purities(seg, body.label_points(seg.points_world))
 
-    _, before = table(SegmentParams(trim_splitting_chains=False))
+    # K alone (departure Z, runon_cut, cuts such a chain too, after K: it is measured with the defaults below)
+    _, before = table(SegmentParams(trim_splitting_chains=False, runon_cut=False))
     assert len(before) == 7, before  # the failure this departure addresses
-    seg, after = table(SegmentParams(trim_splitting_chains=True))
+    seg, after = table(SegmentParams(trim_splitting_chains=True, runon_cut=False))
     assert len(after) == 6 and sorted(t[0] for t in after) == [1, 2, 3, 4, 5, 6], after
     for part, purity in after:
         assert purity >= (0.95 if part in LIMBS else 0.85), after
     assert len(seg.info["trimmed_chains"]) == 1
+    # the defaults (K, then Z): one pure chain per limb, the trunk 0.843 (Z gives the trunk the leg's 2 cm past
+    # the crotch that K had left it)
+    _, default = table(SegmentParams())
+    assert len(default) == 6 and sorted(t[0] for t in default) == [1, 2, 3, 4, 5, 6], default
+    for part, purity in default:
+        assert purity >= (0.95 if part in LIMBS else 0.84), default
 
 
 def _suite_carve(pose, subject, seed, heading):

@@ -108,10 +108,14 @@ def test_a_chain_already_in_the_trunk_is_left_as_it_is(shapes):
     # T pose, random_subject(2): the leg chains' end zones already hold pelvis voxels (90th percentile of the
     # excess over the tube 1.57 node spacings > junction_max_end_excess 0.85): not re-decided. Without the gate
     # they take more pelvis (legs 0.954 -> 0.914)
+    # (with departure Z, runon_cut, on, those end zones are cut back to the thighs first: the gate is tested on the
+    # chains as they are without Z)
     idx, pts, lab = shapes.synth_body("t_pose", 0.02, 2)
-    seg = shapes.segment_body("t_pose", 0.02, 2, params=SOLIDS)
+    seg = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(
+        junction_solids=True, fork_chains=False, junction_limbs="all", runon_cut=False))
     legs = [s.segment_id for s in seg.segments if np.bincount(lab[s.nodes]).argmax() in (5, 6)]
     assert len(legs) == 2 and not any(r["chain"] in legs for r in seg.info["junction_solids"]), seg.info
     ungated = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(
-        junction_solids=True, fork_chains=False, junction_limbs="all", junction_max_end_excess=10.0))
+        junction_solids=True, fork_chains=False, junction_limbs="all", junction_max_end_excess=10.0,
+        runon_cut=False))
     assert min(shapes.chains_by_label(ungated, lab)[p][1] for p in (5, 6)) < 0.95
