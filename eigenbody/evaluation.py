@@ -14,6 +14,7 @@ mirror-invariant.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import time
@@ -37,6 +38,7 @@ __all__ = [
     "load_suite",
     "run_case",
     "run_suite",
+    "phase_configs",
     "class_table",
     "METHOD",
 ]
@@ -258,20 +260,25 @@ def run_case(case: Case, config: Config, baselines: Sequence[str] = (), model=No
 _W: dict = {}
 
 
-def _init(config: Config) -> None:
+def _init(configs: Sequence[Config]) -> None:
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
     from .pipeline import load_model
 
-    _W["config"] = config
-    _W["model"] = load_model(config["pipeline"].model)
+    _W["configs"] = list(configs)
+    _W["model"] = load_model(configs[0]["pipeline"].model)
 
 
-def _job(case: Case, baselines: Sequence[str], pictures_dir: str | None) -> list[dict]:
+def _job(case: Case, baselines: Sequence[str], pictures_dir: str | None, phase: int = 0) -> list[dict]:
+    config = _W["configs"][phase]
+    extra = {"grid_phase": phase, "carve_margin_m": float(config["carve"].margin_m)}
     try:
-        return run_case(case, _W["config"], baselines, _W["model"],
-                        Path(pictures_dir) if pictures_dir else None)
+        pics = None
+        if pictures_dir:
+            pics = Path(pictures_dir) / f"phase{phase}" if len(_W["configs"]) > 1 else Path(pictures_dir)
+        rows = run_case(case, config, baselines, _W["model"], pics)
+        return [{**r, **extra} for r in rows]
     except Exception as exc:  # recorded per case; the suite goes on
         return [{"case": case.case_id, "block": case.block, "pose": case.pose,
                  "pose_class": case.pose_class, "subject": case.subject, "method": m,
@@ -280,8 +287,26 @@ def _job(case: Case, baselines: Sequence[str], pictures_dir: str | None) -> list
                  # a case that crashed scores as nothing found, so means do not hide it
                  "label_acc_strict": 0.0, "label_acc_mirror": 0.0,
                  "reg_correct_strict": False, "reg_correct_mirror": False,
-                 "joints_missing": len(JOINTS)}
+                 "joints_missing": len(JOINTS), **extra}
                 for m in (METHOD, *baselines)]
+
+
+def phase_configs(config: Config, grid_phases: int) -> list[Config]:
+    """``grid_phases`` copies of ``config`` whose carve grids lie at different sub-voxel phases.
+
+    Phase ``j`` adds ``j / grid_phases`` of a voxel to ``carve.margin_m``, which moves the automatic bounds' low
+    corner, and so every voxel centre, by that much along each axis (phase 0 is ``config`` itself). A suite's
+    scores at one phase can be far from those at another (docs/evaluation.md, "The grid phase"): their mean over
+    phases is the figure that does not reward tuning to one voxelisation.
+    """
+    if not isinstance(grid_phases, int) or grid_phases < 1:
+        raise EigenbodyError(f"--grid-phases: expected a positive whole number, got {grid_phases!r}")
+    carve = config["carve"]
+    out = []
+    for j in range(grid_phases):
+        out.append(config.replace(carve=dataclasses.replace(
+            carve, margin_m=carve.margin_m + j * carve.voxel_size_m / grid_phases)))
+    return out
 
 
 def suite_config(suite: Suite, config: Config | None = None) -> Config:
@@ -366,11 +391,12 @@ def format_class_table(table: Sequence[Mapping]) -> str:
     return "\n".join(lines)
 
 
-def _markdown(suite: Suite, table, rows, methods, wall_s, workers, plots) -> str:
+def _markdown(suite: Suite, table, rows, methods, wall_s, workers, plots, phase_tables=()) -> str:
     from .report import markdown_table
 
+    phases = f" at {len(phase_tables)} grid phases" if phase_tables else ""
     md = [f"# Evaluation: suite `{suite.name}`", "", suite.description, "",
-          f"{len(suite.cases)} cases, methods {', '.join(methods)}; wall time {wall_s:.0f} s "
+          f"{len(suite.cases)} cases{phases}, methods {', '.join(methods)}; wall time {wall_s:.0f} s "
           f"with {workers} worker(s).", "",
           "Label accuracy: fraction of carved voxels (phantoms included) with the truth part. "
           "Registration correct: every part's voxels have that part as majority truth. "
@@ -386,6 +412,16 @@ def _markdown(suite: Suite, table, rows, methods, wall_s, workers, plots) -> str
           f"{100 * t['reg_correct_strict']:.0f} %", f"{100 * t['reg_correct_mirror']:.0f} %",
           t["joint_median_mm_strict"], t["joint_median_mm_mirror"], t["joint_p90_mm_mirror"],
           f"{100 * t['joints_missing']:.0f} %", t["curve_mm_mirror"]] for t in table]))
+    if phase_tables:
+        md += ["", "## Each grid phase (all cases)", "",
+               "The carve grid moved by a fraction of a voxel (`carve.margin_m`); the table above is over all phases.",
+               ""]
+        md.append(markdown_table(
+            ["phase", "carve margin m", "method", "label acc strict", "reg. correct strict",
+             "joint median mm (mirror-inv)", "joint p90 mm"],
+            [[pt["grid_phase"], pt["carve_margin_m"], t["method"], f"{100 * t['label_acc_strict']:.1f} %",
+              f"{100 * t['reg_correct_strict']:.0f} %", t["joint_median_mm_mirror"], t["joint_p90_mm_mirror"]]
+             for pt in phase_tables for t in pt["table"] if t["pose_class"] == "all"]))
     md += ["", *[f"![{p.stem}]({p.name})" for p in plots], ""]
     # per joint, mirror-invariant, the method
     md += ["## Joint errors of the method by joint (mirror-invariant, mm)", ""]
@@ -401,14 +437,16 @@ def _markdown(suite: Suite, table, rows, methods, wall_s, workers, plots) -> str
     if bad:
         md.append(markdown_table(
             ["case", "class", "label acc mirror-inv", "message"],
-            [[r["case"], r["pose_class"], r.get("label_acc_mirror", float("nan")),
+            [[r["case"] + (f" (phase {r.get('grid_phase', 0)})" if phase_tables else ""), r["pose_class"],
+              r.get("label_acc_mirror", float("nan")),
               str(r.get("message", ""))[:160].replace("|", "/")] for r in bad]))
     else:
         md.append("None.")
     md += ["", "## Every case (strict label accuracy; registration correct marked *)", ""]
     by_case: dict = {}
     for r in rows:
-        by_case.setdefault(r["case"], {})[r["method"]] = r
+        key = f"{r['case']} (phase {r.get('grid_phase', 0)})" if phase_tables else r["case"]
+        by_case.setdefault(key, {})[r["method"]] = r
     def cell(r):
         if r is None or "label_acc_strict" not in r:
             return "–"
@@ -431,6 +469,7 @@ def run_suite(
     overwrite: bool = False,
     pictures: bool = False,
     baselines: Sequence[str] | None = None,
+    grid_phases: int = 1,
 ) -> dict:
     """Run every case of ``suite``; write CSV, a markdown report and plots to ``out_dir``.
 
@@ -448,10 +487,14 @@ def run_suite(
         Processes (cases run in parallel).
     baselines : sequence of str, optional
         Default: the suite's.
+    grid_phases : int
+        Run every case on this many carve grids at different sub-voxel phases (:func:`phase_configs`); the
+        by-class table is then over all of them (each row of ``cases.csv`` has its ``grid_phase``) and
+        ``phase_tables`` holds each phase's own.
 
     Returns
     -------
-    dict with ``table`` (by class), ``rows``, ``wall_s``.
+    dict with ``table`` (by class), ``phase_tables``, ``rows``, ``wall_s``.
     """
     from tqdm import tqdm
 
@@ -460,39 +503,43 @@ def run_suite(
     if workers < 1:
         raise EigenbodyError(f"--workers: expected a positive number, got {workers}")
     config = suite_config(suite, config)
+    configs = phase_configs(config, grid_phases)
     baselines = tuple(suite.baselines if baselines is None else baselines)
     methods = (METHOD, *baselines)
+    jobs = [(c, j) for j in range(grid_phases) for c in suite.cases]
     t0 = time.perf_counter()
     rows: list[dict] = []
     with atomic_output_dir(out_dir, overwrite=overwrite) as tmp:
         pics = str(tmp / "cases") if pictures else None
-        bar = tqdm(total=len(suite.cases), desc=f"suite {suite.name}", unit="case",
-                   disable=not progress)
+        bar = tqdm(total=len(jobs), desc=f"suite {suite.name}", unit="case", disable=not progress)
         if workers == 1:
-            _init(config)
-            for case in suite.cases:
-                rows += _job(case, baselines, pics)
+            _init(configs)
+            for case, j in jobs:
+                rows += _job(case, baselines, pics, j)
                 bar.update(1)
         else:
             import multiprocessing as mp
 
-            with ProcessPoolExecutor(min(workers, len(suite.cases)), mp_context=mp.get_context("spawn"),
-                                     initializer=_init, initargs=(config,)) as pool:
-                futs = [pool.submit(_job, c, baselines, pics) for c in suite.cases]
+            with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=mp.get_context("spawn"),
+                                     initializer=_init, initargs=(configs,)) as pool:
+                futs = [pool.submit(_job, c, baselines, pics, j) for c, j in jobs]
                 for f in as_completed(futs):
                     rows += f.result()
                     bar.update(1)
         bar.close()
         order = {c.case_id: i for i, c in enumerate(suite.cases)}
-        rows.sort(key=lambda r: (order[r["case"]], methods.index(r["method"])))
+        rows.sort(key=lambda r: (r.get("grid_phase", 0), order[r["case"]], methods.index(r["method"])))
         wall = time.perf_counter() - t0
         table = class_table(rows, methods)
+        phase_tables = [{"grid_phase": j, "carve_margin_m": float(configs[j]["carve"].margin_m),
+                         "table": class_table([r for r in rows if r.get("grid_phase", 0) == j], methods)}
+                        for j in range(grid_phases)] if grid_phases > 1 else []
         csv_rows = [{k: v for k, v in r.items() if not isinstance(v, list | dict)} for r in rows]
         report.write_csv(tmp / "cases.csv", csv_rows)
         report.write_csv(tmp / "by_class.csv", table)
         classes = [c for c in POSE_CLASSES if any(r["pose_class"] == c for r in rows)]
         plots = report.plot_suite(rows, methods, classes, tmp)
-        (tmp / "report.md").write_text(_markdown(suite, table, rows, methods, wall, workers, plots))
+        (tmp / "report.md").write_text(_markdown(suite, table, rows, methods, wall, workers, plots, phase_tables))
         (tmp / "config.toml").write_text(dump_config(config))
         from .pipeline import write_json
 
@@ -500,11 +547,12 @@ def run_suite(
         write_json(tmp / "summary.json", {
             "suite": suite.name, "source": suite.source, "n_cases": len(suite.cases),
             "methods": list(methods), "wall_s": wall, "workers": workers,
-            "table": table, "config": config_to_dict(config),
+            "table": table, "grid_phases": grid_phases, "phase_tables": phase_tables,
+            "config": config_to_dict(config),
             "errors": [{"case": r["case"], "method": r["method"], "message": r["message"],
                         "traceback": r["traceback"]} for r in errors],
         })
-    return {"table": table, "rows": rows, "wall_s": wall, "methods": methods,
+    return {"table": table, "phase_tables": phase_tables, "rows": rows, "wall_s": wall, "methods": methods,
             "errors": len(errors)}
 
 
