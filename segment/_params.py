@@ -549,6 +549,17 @@ class SegmentParams:
     runon_max_fraction: float = 0.6
     """... the cut is searched in the attached part of the chain, this share of its nodes (a foot's section is
     large at the free end)."""
+    # --- a leg cut back at the crotch beside its partner keeps its nodes (segment/_crotch.py, departure AB) ---
+    crotch_keep: bool = True
+    """Undo departure Z's cut of a chain whose wide bins past the cut all hold another grown chain (the other
+    leg: the slab past the crotch holds both thighs) unless that chain runs on alone (has wide bins no other
+    chain lies in: it is in the pelvis). FIGURES_PENDING"""
+    crotch_min_share: float = 0.2
+    """... a wide bin is shared when other grown chains' nodes are at least this share of its slab piece
+    (crotch bins of a leg beside its partner: 0.33-0.49; a leg alone in the pelvis: 0.00-0.02)."""
+    crotch_shared_bins: float = 0.75
+    """... the chain's cut is undone when at least this share of its wide bins past the cut are shared, and
+    each chain it shares them with was cut by Z and passes this test too (a mutual crotch)."""
     # --- the pressed upper arm given back to its chain (segment/_upperarm.py) ---
     upper_arm_claim: bool = True
     """Give the trunk's voxels of an upper arm pressed against the trunk (walk, run: the arm chain holds the
@@ -803,6 +814,9 @@ class SegmentParams:
                 f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}"
             )
+        if not (0 < self.crotch_min_share <= 1 and 0 < self.crotch_shared_bins <= 1):
+            raise EigenbodyError(f"SegmentParams.crotch_min_share, crotch_shared_bins: expected in (0, 1], got "
+                                 f"{self.crotch_min_share}, {self.crotch_shared_bins}")
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")
         if not self.own_lobpcg_below_tol >= 0:

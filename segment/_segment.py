@@ -16,6 +16,7 @@ from ._bent_tube import continue_bent_tubes
 from ._chains import end_axis
 from ._contact import chains_across_contacts, chains_split_by, cut_contacts, split_clasped_chains
 from ._continued_trim import trim_continued_chains
+from ._crotch import keep_crotch_cuts
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
 from ._graph import build_graph, connected_components
@@ -256,7 +257,11 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
             p.trim_step_fraction, p.trim_touch_fraction)
     if p.runon_cut:
         # a limb chain that ran on into a thicker part (off an aligned lattice: a leg up the pelvis), cut back
+        before = (segid.copy(), site.copy()) if p.crotch_keep else None
         info["runon_cut"] = cut_run_on_chains(idx, W, segid, site, types, n_grown, p)
+        if before is not None:
+            # a leg cut at the crotch beside its partner (not run on into the pelvis) keeps its nodes (AB)
+            info["crotch_keep"] = keep_crotch_cuts(idx, W, *before, segid, site, info["runon_cut"], n_grown, p)
     depth = None
     if p.extend_chains:
         depth = _node_depth(idx)
