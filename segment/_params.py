@@ -560,6 +560,27 @@ class SegmentParams:
     crotch_shared_bins: float = 0.75
     """... the chain's cut is undone when at least this share of its wide bins past the cut are shared, and
     each chain it shares them with was cut by Z and passes this test too (a mutual crotch)."""
+    # --- a head run on past its neck into the shoulders, cut back (segment/_neck.py, departure AC) ---
+    neck_cut: bool = True
+    """Cut a head chain that ran on past its neck into the shoulders: past the narrowest bin (Z's bins and
+    sections) of its attached half, at most ``neck_max_ratio`` of the largest section of its free half, the
+    first bin wider than ``neck_widen`` x the neck that the chain holds less than ``neck_max_cover`` of, and
+    the rest of its attached end, go to the trunk. Runs on the finished chains before S, so
+    Segmentation.core does not see it. FIGURES_PENDING"""
+    neck_max_ratio: float = 0.6
+    """... a chain has a neck when the narrowest section of its attached half is at most this share of the
+    largest on its free half (heads 0.3-0.5)."""
+    neck_widen: float = 2.25
+    """... the shoulders begin at the first bin past the neck whose section exceeds this multiple of the
+    neck's."""
+    neck_min_cover: float = 0.2
+    """... of which the chain holds at least this share (a pressed or crossing arm's slab holds the trunk:
+    the arm's share 0.04-0.11) ..."""
+    neck_max_cover: float = 0.8
+    """... and at most this share (a head's own bins: 1.0) ..."""
+    neck_min_bins: int = 2
+    """... and after which the bins stay that wide to the chain's end, this many bins at least (a head that
+    stops at the shoulders' top has one such bin, its last: 2.6-5.1 x the neck, all head)."""
     # --- the pressed upper arm given back to its chain (segment/_upperarm.py) ---
     upper_arm_claim: bool = True
     """Give the trunk's voxels of an upper arm pressed against the trunk (walk, run: the arm chain holds the
@@ -814,6 +835,11 @@ class SegmentParams:
                 f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}"
             )
+        if not (0 < self.neck_max_ratio <= 1 and self.neck_widen > 1 and 0 <= self.neck_min_cover <= self.neck_max_cover <= 1
+                and self.neck_min_bins >= 1):
+            raise EigenbodyError(f"SegmentParams.neck_*: expected neck_max_ratio in (0, 1], neck_widen > 1, 0 <= neck_min_cover "
+                                 f"<= neck_max_cover <= 1, neck_min_bins >= 1; got {self.neck_max_ratio}, {self.neck_widen}, "
+                                 f"{self.neck_min_cover}, {self.neck_max_cover}, {self.neck_min_bins}")
         if not (0 < self.crotch_min_share <= 1 and 0 < self.crotch_shared_bins <= 1):
             raise EigenbodyError(f"SegmentParams.crotch_min_share, crotch_shared_bins: expected in (0, 1], got "
                                  f"{self.crotch_min_share}, {self.crotch_shared_bins}")

@@ -21,6 +21,7 @@ from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
 from ._graph import build_graph, connected_components
 from ._hand import free_hand_ends
+from ._neck import cut_necks
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._run_on import cut_run_on_chains
@@ -339,9 +340,12 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     # The junction re-decision (departures O and S) runs on the finished chains; what it changes is kept
     # apart from the chains as grown (``Segmentation.core``), on which register fits its geometry.
     core_state = None
-    if (p.fork_chains or p.junction_solids or p.upper_arm_claim) and idx.shape[1] == 3:
+    if (p.fork_chains or p.junction_solids or p.upper_arm_claim or p.neck_cut) and idx.shape[1] == 3:
         core_state = (segid.copy(), site.copy())
         depth = _node_depth(idx) if depth is None else depth
+        if p.neck_cut:
+            # a head run on past its neck into the shoulders, cut back where the body widens (AC)
+            info["neck_cut"] = cut_necks(idx, W, segid, site, types, n_grown, p)
         if p.fork_chains:
             # the leg chains past the crotch into their own tube (departure O)
             info["fork_chains"] = continue_forks(idx, W, segid, site, types, n_grown, depth, p)
