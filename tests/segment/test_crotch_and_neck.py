@@ -1,0 +1,98 @@
+"""Off the aligned lattice: a leg cut at the crotch keeps its nodes (``crotch_keep``, segment/_crotch.py) and a
+head run on into the shoulders is cut back (``neck_cut``, segment/_neck.py)."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from capture import EigenbodyError
+from segment import SegmentParams, build_graph
+from segment._neck import cut_necks
+
+OFF = (0.01, 0.01, 0.01)  # the body shifted 1 cm on the 2 cm lattice: the development lattice of both rules
+
+
+def _parts(shapes, seg, lab):
+    """{truth part: (purity, size)} of the chain whose majority it is (the largest one)."""
+    out = {}
+    for _, size, part, purity in shapes.purity_table(seg, lab):
+        if part not in out or size > out[part][1]:
+            out[part] = (purity, size)
+    return out
+
+
+def _trunk_holds(seg, lab, part):
+    trunk = max((s for s in seg.segments if np.bincount(lab[s.nodes]).argmax() == 1), key=lambda s: s.nodes.size)
+    return int(np.sum(lab[trunk.nodes] == part))
+
+
+def test_legs_cut_at_the_crotch_beside_each_other_keep_their_nodes(shapes):
+    # subject 2's T pose, shifted: Z cut both legs (86 nodes each, all leg) where the slab holds both thighs;
+    # the trunk held 173 voxels of each leg (0.88). The cut is undone: both legs are listed, the trunk holds
+    # about half as many leg voxels and is >= 0.90, the legs stay pure
+    _, _, lab = shapes.synth_body("t_pose", 0.02, 2, OFF)
+    on = shapes.segment_body("t_pose", 0.02, 2, None, OFF)
+    off = shapes.segment_body("t_pose", 0.02, 2, SegmentParams(crotch_keep=False), OFF)
+    cut = {c for c, _, _ in on.info["runon_cut"]}
+    assert len(cut) == 2 and {c for c, _ in on.info["crotch_keep"]} == cut
+    assert "crotch_keep" not in off.info
+    p_on, p_off = _parts(shapes, on, lab), _parts(shapes, off, lab)
+    assert p_off[1][0] < 0.89 and p_on[1][0] >= 0.90, (p_off, p_on)
+    for leg in (5, 6):
+        assert p_on[leg][0] >= 0.95
+        assert _trunk_holds(on, lab, leg) < 0.6 * _trunk_holds(off, lab, leg)
+
+
+def test_a_leg_that_ran_on_into_the_pelvis_stays_cut(shapes):
+    # the default subject's T pose, shifted: one leg ran on up the pelvis to the waist (0.59 before Z), the
+    # other beside it; neither cut is undone (the first has wide bins it holds alone, the second shares its
+    # bins with the first)
+    _, _, lab = shapes.synth_body("t_pose", 0.02, None, OFF)
+    seg = shapes.segment_body("t_pose", 0.02, None, None, OFF)
+    assert len(seg.info["runon_cut"]) == 2 and seg.info["crotch_keep"] == []
+    parts = _parts(shapes, seg, lab)
+    assert parts[5][0] >= 0.95 and parts[6][0] >= 0.95, parts
+
+
+def test_a_head_run_on_into_the_shoulders_is_cut_back(shapes):
+    # walk, subject 3, shifted: the head chain ran 3 bins past the neck into the shoulders (head 0.88, 54
+    # trunk voxels); cut at the first wide bin it shares with the trunk, the head is >= 0.95 and register's
+    # core (the chains before the post-passes) is the same with and without the cut
+    _, _, lab = shapes.synth_body("walk", 0.02, 3, OFF)
+    on = shapes.segment_body("walk", 0.02, 3, None, OFF)
+    off = shapes.segment_body("walk", 0.02, 3, SegmentParams(neck_cut=False), OFF)
+    assert len(on.info["neck_cut"]) == 1
+    c, _, widen, given = on.info["neck_cut"][0]
+    assert np.bincount(lab[on.segments[c].nodes]).argmax() == 2 and widen > 2.25 and given > 0
+    assert _parts(shapes, off, lab)[2][0] < 0.90
+    assert _parts(shapes, on, lab)[2][0] >= 0.95
+    assert np.array_equal(on.core.segment_id, off.core.segment_id)
+
+
+@pytest.mark.parametrize(("pose", "subject"), [("walk", None), ("t_pose", 2), ("reach_up", 3)])
+def test_a_head_that_stops_at_the_shoulders_is_not_cut(shapes, pose, subject):
+    # aligned: these heads' last bin is 2.6-5.1 x the neck and all head; one wide bin is not a run-on
+    seg = shapes.segment_body(pose, 0.02, subject)
+    assert seg.info["neck_cut"] == []
+
+
+def test_neck_cut_leaves_a_plain_tube_and_2d_input_alone():
+    # a straight tube with no neck: nothing is cut; a 2-D grid is left as it is
+    g = np.stack(np.meshgrid(np.arange(-4, 5), np.arange(-4, 5), np.arange(0, 81), indexing="ij"), -1).reshape(-1, 3)
+    block = (g[:, 2] >= 60)
+    idx = g[(np.hypot(g[:, 0], g[:, 1]) <= 3.0) | block].astype(np.int64)
+    W = sp.csr_matrix(build_graph(idx, 26))
+    segid = np.where(idx[:, 2] < 60, 0, 1).astype(np.int64)
+    site = idx[:, 2].astype(float)
+    before = segid.copy()
+    assert cut_necks(idx, W, segid, site, [1, 2], 1, SegmentParams()) == []
+    assert np.array_equal(segid, before)
+    idx2 = idx[:, :2].copy()
+    assert cut_necks(idx2, W, segid, site, [1, 2], 1, SegmentParams()) == []
+
+
+@pytest.mark.parametrize("field", [dict(crotch_min_share=0.0), dict(crotch_shared_bins=1.5), dict(neck_widen=1.0),
+                                   dict(neck_max_ratio=0.0), dict(neck_min_cover=0.9), dict(neck_min_bins=0)])
+def test_bad_fields_are_refused(field):
+    with pytest.raises(EigenbodyError, match=list(field)[0].split("_")[0]):
+        SegmentParams(**field)
