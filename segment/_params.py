@@ -550,10 +550,19 @@ class SegmentParams:
     """... the cut is searched in the attached part of the chain, this share of its nodes (a foot's section is
     large at the free end)."""
     # --- a leg cut back at the crotch beside its partner keeps its nodes (segment/_crotch.py, departure AB) ---
-    crotch_keep: bool = True
-    """Undo departure Z's cut of a chain whose wide bins past the cut all hold another grown chain (the other
-    leg: the slab past the crotch holds both thighs) unless that chain runs on alone (has wide bins no other
-    chain lies in: it is in the pelvis). FIGURES_PENDING"""
+    crotch_keep: bool = False
+    """Undo departure Z's cut of a chain whose wide bins past the cut are shared with another grown chain (the
+    other leg: past the crotch the slab holds both thighs), when that chain was cut too and is not running on
+    alone into the pelvis (a mutual crotch; segment/_crotch.py, departure AB). Why: on the narrow-hipped
+    subject 2, Z cuts legs that hold no trunk voxel (body shifted (1, 1, 1) cm: 86-141 nodes a leg, 96-100 %
+    leg), and neither O nor S takes them back (off the lattice the body's depth there exceeds the thigh's
+    tube by 0.75-1.5 node spacings, as the pelvis's does; O's end gate reads 0.94 > fork_max_end_excess).
+    Off by default: on the development lattices (aligned, (1, 1, 1) cm) the 24 open cases pass the six-chain
+    test at trunk 0.87 / 0.90 / 0.93 / 0.95 21 / 20 / 18 / 14 -> 21 / 20 / 18 / 15 and 18 / 15 / 14 / 10 ->
+    18 / 17 / 16 / 12 (t_pose, a_pose, reach_up s2 trunk 0.87-0.88 -> 0.93-0.96), but both of those lattices
+    are mirror-symmetric (the legs are cut alike); held out, it undoes real run-ons (walk at (1.7, 0.4, 1.1)
+    cm leg 1.00 -> 0.87, reach_up s2 at 1.44 cm leg 1.00 -> 0.83; at 2.5 cm restored legs are continued by O
+    into the pelvis, reach_up 0.99 -> 0.93): 13 -> 12, 15 -> 14, 15 -> 14 passing at 0.87 there."""
     crotch_min_share: float = 0.2
     """... a wide bin is shared when other grown chains' nodes are at least this share of its slab piece
     (crotch bins of a leg beside its partner: 0.33-0.49; a leg alone in the pelvis: 0.00-0.02)."""
@@ -562,11 +571,17 @@ class SegmentParams:
     each chain it shares them with was cut by Z and passes this test too (a mutual crotch)."""
     # --- a head run on past its neck into the shoulders, cut back (segment/_neck.py, departure AC) ---
     neck_cut: bool = True
-    """Cut a head chain that ran on past its neck into the shoulders: past the narrowest bin (Z's bins and
-    sections) of its attached half, at most ``neck_max_ratio`` of the largest section of its free half, the
-    first bin wider than ``neck_widen`` x the neck that the chain holds less than ``neck_max_cover`` of, and
-    the rest of its attached end, go to the trunk. Runs on the finished chains before S, so
-    Segmentation.core does not see it. FIGURES_PENDING"""
+    """Cut a head chain that ran on past its neck into the shoulders (segment/_neck.py, departure AC): past
+    the narrowest bin (Z's bins and sections) of its attached half, at most ``neck_max_ratio`` of the largest
+    section of its free half, the first bin wider than ``neck_widen`` x the neck that the chain holds
+    ``neck_min_cover`` to ``neck_max_cover`` of and after which every bin to the end is as wide
+    (``neck_min_bins`` at least) goes to the trunk with the rest of the attached end. Runs on the finished
+    chains before S, so Segmentation.core (register's input) does not see it: standard suite end to end
+    identical. Body shifted (1, 1, 1) cm: walk s2 head 0.94 -> 0.99, walk s3 0.88 -> 1.00, the 24 open cases
+    passing the six-chain test at trunk 0.87 / 0.90 / 0.93 / 0.95 18 / 15 / 14 / 10 -> 19 / 16 / 15 / 10;
+    aligned unchanged (no head cut: a head stopping at the shoulders has one wide bin, its last, all head);
+    held-out lattices (0.5, 1.3, 0.7) and (1.7, 0.4, 1.1) cm, 1.44 and 2.5 cm: the same counts (2.5 cm: walk and
+    walk s3 heads 0.96 / 0.93 -> 1.00, those cases failing on other parts), heading 20 deg 18 -> 19 at 0.87."""
     neck_max_ratio: float = 0.6
     """... a chain has a neck when the narrowest section of its attached half is at most this share of the
     largest on its free half (heads 0.3-0.5)."""

@@ -10,6 +10,7 @@ from segment import SegmentParams, build_graph
 from segment._neck import cut_necks
 
 OFF = (0.01, 0.01, 0.01)  # the body shifted 1 cm on the 2 cm lattice: the development lattice of both rules
+CROTCH = SegmentParams(crotch_keep=True)  # off by default: held-out lattices do worse (docs, departure AB)
 
 
 def _parts(shapes, seg, lab):
@@ -31,8 +32,8 @@ def test_legs_cut_at_the_crotch_beside_each_other_keep_their_nodes(shapes):
     # the trunk held 173 voxels of each leg (0.88). The cut is undone: both legs are listed, the trunk holds
     # about half as many leg voxels and is >= 0.90, the legs stay pure
     _, _, lab = shapes.synth_body("t_pose", 0.02, 2, OFF)
-    on = shapes.segment_body("t_pose", 0.02, 2, None, OFF)
-    off = shapes.segment_body("t_pose", 0.02, 2, SegmentParams(crotch_keep=False), OFF)
+    on = shapes.segment_body("t_pose", 0.02, 2, CROTCH, OFF)
+    off = shapes.segment_body("t_pose", 0.02, 2, None, OFF)
     cut = {c for c, _, _ in on.info["runon_cut"]}
     assert len(cut) == 2 and {c for c, _ in on.info["crotch_keep"]} == cut
     assert "crotch_keep" not in off.info
@@ -48,7 +49,7 @@ def test_a_leg_that_ran_on_into_the_pelvis_stays_cut(shapes):
     # other beside it; neither cut is undone (the first has wide bins it holds alone, the second shares its
     # bins with the first)
     _, _, lab = shapes.synth_body("t_pose", 0.02, None, OFF)
-    seg = shapes.segment_body("t_pose", 0.02, None, None, OFF)
+    seg = shapes.segment_body("t_pose", 0.02, None, CROTCH, OFF)
     assert len(seg.info["runon_cut"]) == 2 and seg.info["crotch_keep"] == []
     parts = _parts(shapes, seg, lab)
     assert parts[5][0] >= 0.95 and parts[6][0] >= 0.95, parts
