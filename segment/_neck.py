@@ -12,7 +12,7 @@ sections, ``cross_section_profile``), the body's section falls from the head's
 to the neck's, at most ``neck_max_ratio`` of the head's largest section on the
 chain's free half (heads 0.3-0.5; an arm's upper arm is as thick as its
 forearm or thicker, a pressed arm's slab holds the trunk, a thigh is the
-thickest part of a leg). Past the narrowest bin of the attached half, the
+thickest part of a leg; the two chains of a fork, the legs, are never cut). Past the narrowest bin of the attached half, the
 first bin whose section exceeds ``neck_widen`` x the neck's, of which the
 chain holds ``neck_min_cover`` to ``neck_max_cover``, and after which every
 bin to the chain's end is as wide (``neck_min_bins`` bins at least), is the
@@ -27,12 +27,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._chains import grown_type1_chains
+from ._fork import find_forks
 from ._params import SegmentParams
 from ._run_on import cross_section_profile
 
 
 def cut_necks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, types, n_grown: int,
-              p: SegmentParams) -> list:
+              depth: np.ndarray, p: SegmentParams) -> list:
     """Give the shoulders' part of a head chain that ran on past its neck to the trunk.
 
     Parameters
@@ -48,6 +49,8 @@ def cut_necks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: np.nda
         Segment type (1 or 2) per segment id.
     n_grown : int
         Ids below this are grown chains; the trunk is the largest of the others.
+    depth : (n,) float64
+        Body depth per node (node spacings): for the forks (``find_forks``), which are never cut.
     p : SegmentParams
         ``neck_*`` fields and Z's ``runon_step_fraction``, ``runon_slab_half``.
 
@@ -64,7 +67,12 @@ def cut_necks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: np.nda
     n_bins = max(4, int(round(1 / p.runon_step_fraction)))
     old = segid.copy()
     out = []
+    # the legs (a fork's two chains) are not necks: a bent leg's free half holds its foot and shin cut
+    # obliquely, wider than its thigh (crouch, kneel s3: 51-73 leg nodes a leg would go)
+    forks = {c for f in find_forks(X, depth, segid, site, types, n_grown, p)[1] for c in f[:2]}
     for c, order in grown_type1_chains(segid, site, types, n_grown, 4 * n_bins):
+        if c in forks:
+            continue
         if not np.any(old[W[order[-max(1, order.size // 10):]].indices] == trunk):
             continue  # its attached end does not meet the trunk
         body, own, _, _ = cross_section_profile(X, W, order, n_bins, p.runon_slab_half)

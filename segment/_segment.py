@@ -345,7 +345,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         depth = _node_depth(idx) if depth is None else depth
         if p.neck_cut:
             # a head run on past its neck into the shoulders, cut back where the body widens (AC)
-            info["neck_cut"] = cut_necks(idx, W, segid, site, types, n_grown, p)
+            info["neck_cut"] = cut_necks(idx, W, segid, site, types, n_grown, depth, p)
         if p.fork_chains:
             # the leg chains past the crotch into their own tube (departure O)
             info["fork_chains"] = continue_forks(idx, W, segid, site, types, n_grown, depth, p)

@@ -86,10 +86,10 @@ def test_neck_cut_leaves_a_plain_tube_and_2d_input_alone():
     segid = np.where(idx[:, 2] < 60, 0, 1).astype(np.int64)
     site = idx[:, 2].astype(float)
     before = segid.copy()
-    assert cut_necks(idx, W, segid, site, [1, 2], 1, SegmentParams()) == []
+    assert cut_necks(idx, W, segid, site, [1, 2], 1, np.ones(len(idx)), SegmentParams()) == []
     assert np.array_equal(segid, before)
     idx2 = idx[:, :2].copy()
-    assert cut_necks(idx2, W, segid, site, [1, 2], 1, SegmentParams()) == []
+    assert cut_necks(idx2, W, segid, site, [1, 2], 1, np.ones(len(idx)), SegmentParams()) == []
 
 
 @pytest.mark.parametrize("field", [dict(crotch_min_share=0.0), dict(crotch_shared_bins=1.5), dict(neck_widen=1.0),
