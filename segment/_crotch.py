@@ -20,6 +20,11 @@ shifted 1 cm: four of its last bins). Both legs may run on side by side (the
 same T pose: the shorter chain's wide bins all hold the longer one), so a
 chain whose wide bins are all shared is given back its nodes only when every
 chain it shares them with is not itself running on alone.
+
+Off by default (``crotch_keep``): the two development lattices are mirror-
+symmetric (the legs are cut alike); on held-out lattices both legs can climb
+the pelvis side by side, each in the other's slab, and the rule undoes those
+real run-ons (walk at (1.7, 0.4, 1.1) cm, reach_up s2 at 1.44 cm).
 """
 
 from __future__ import annotations
