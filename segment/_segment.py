@@ -16,10 +16,12 @@ from ._bent_tube import continue_bent_tubes
 from ._chains import end_axis
 from ._contact import chains_across_contacts, chains_split_by, cut_contacts, split_clasped_chains
 from ._continued_trim import trim_continued_chains
+from ._crotch import keep_crotch_cuts
 from ._eigen import blas_threads, laplacian_eigenmap
 from ._fork import continue_forks
 from ._graph import build_graph, connected_components
 from ._hand import free_hand_ends
+from ._neck import cut_necks
 from ._params import SegmentParams
 from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._run_on import cut_run_on_chains
@@ -256,7 +258,11 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
             p.trim_step_fraction, p.trim_touch_fraction)
     if p.runon_cut:
         # a limb chain that ran on into a thicker part (off an aligned lattice: a leg up the pelvis), cut back
+        before = (segid.copy(), site.copy()) if p.crotch_keep else None
         info["runon_cut"] = cut_run_on_chains(idx, W, segid, site, types, n_grown, p)
+        if before is not None:
+            # a leg cut at the crotch beside its partner (not run on into the pelvis) keeps its nodes (AB)
+            info["crotch_keep"] = keep_crotch_cuts(idx, W, *before, segid, site, info["runon_cut"], n_grown, p)
     depth = None
     if p.extend_chains:
         depth = _node_depth(idx)
@@ -334,9 +340,12 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     # The junction re-decision (departures O and S) runs on the finished chains; what it changes is kept
     # apart from the chains as grown (``Segmentation.core``), on which register fits its geometry.
     core_state = None
-    if (p.fork_chains or p.junction_solids or p.upper_arm_claim) and idx.shape[1] == 3:
+    if (p.fork_chains or p.junction_solids or p.upper_arm_claim or p.neck_cut) and idx.shape[1] == 3:
         core_state = (segid.copy(), site.copy())
         depth = _node_depth(idx) if depth is None else depth
+        if p.neck_cut:
+            # a head run on past its neck into the shoulders, cut back where the body widens (AC)
+            info["neck_cut"] = cut_necks(idx, W, segid, site, types, n_grown, depth, p)
         if p.fork_chains:
             # the leg chains past the crotch into their own tube (departure O)
             info["fork_chains"] = continue_forks(idx, W, segid, site, types, n_grown, depth, p)
