@@ -505,7 +505,7 @@ class SegmentParams:
     """... nodes within this many ``rt`` of the axis are the tube (M's ``extend_tube_factor`` is 1.2: run
     s1's thigh then gives 435 of 826 voxels, at 1.5 641)."""
     # --- run-on cut (``segment/_run_on.py``) -------------------------------------
-    runon_cut: bool = True
+    runon_cut: bool = False
     """Cut back a grown Type 1 chain where it ran on into a thicker part: off a lattice aligned with the body
     a leg's eigen-curve runs on smoothly past the crotch up the pelvis (T pose, default subject, body shifted
     1 cm: leg 0.59(2070)). Per equal-count bin of the chain (``runon_step_fraction``), the body's cross-section
@@ -517,7 +517,11 @@ class SegmentParams:
     -> 20 / 20 / 12; body shifted (1, 1, 1) cm 12 / 12 / 11 -> 17 / 14 / 10; held-out lattices 17 -> 17,
     11 -> 13, 16 -> 19 (heading 20), 15 -> 16 (2.5 cm), 9 -> 14 (1.44 cm) at 0.87. Standard suite end to end
     85.17 / 78 / 28.0 / 116.5 -> 85.22 / 78 / 27.2 / 113.3, but nine cases lose 1.0-1.8 points of label
-    accuracy (legs cut at the crotch + 1 radius) and the aligned count at 0.95 falls by one: the lead's call."""
+    accuracy (legs cut at the crotch + 1 radius; register gives the thigh's top to the trunk). Off by default:
+    at the standard suite's three other carve grid phases (``carve.margin_m`` 0.055 / 0.06 / 0.065, with X and
+    AA on) it costs 0.42 / 0.03 / 0.75 points of label accuracy and 2 / 0 / 1 registrations (mean over the four
+    phases 84.01 -> 83.72 %, 74.7 -> 73.8 % correct; mean joint median 28.2 -> 27.9 mm), and on the held-out suite
+    84.77 / 77 -> 84.50 / 75 (t_pose s7 no longer correct): end to end it is not a gain yet."""
     runon_step_fraction: float = 0.05
     """... bins of this fraction of the chain's nodes."""
     runon_slab_half: float = 1.0

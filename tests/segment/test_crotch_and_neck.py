@@ -10,7 +10,10 @@ from segment import SegmentParams, build_graph
 from segment._neck import cut_necks
 
 OFF = (0.01, 0.01, 0.01)  # the body shifted 1 cm on the 2 cm lattice: the development lattice of both rules
-CROTCH = SegmentParams(crotch_keep=True)  # off by default: held-out lattices do worse (docs, departure AB)
+# AB undoes Z's cuts: both off by default (Z costs end to end at other carve grid phases, AB does worse on
+# held-out lattices; docs/segment.md, departures Z and AB); measured here with Z on
+Z_ON = SegmentParams(runon_cut=True)
+CROTCH = SegmentParams(runon_cut=True, crotch_keep=True)
 
 
 def _parts(shapes, seg, lab):
@@ -33,7 +36,7 @@ def test_legs_cut_at_the_crotch_beside_each_other_keep_their_nodes(shapes):
     # about half as many leg voxels and is >= 0.90, the legs stay pure
     _, _, lab = shapes.synth_body("t_pose", 0.02, 2, OFF)
     on = shapes.segment_body("t_pose", 0.02, 2, CROTCH, OFF)
-    off = shapes.segment_body("t_pose", 0.02, 2, None, OFF)
+    off = shapes.segment_body("t_pose", 0.02, 2, Z_ON, OFF)
     cut = {c for c, _, _ in on.info["runon_cut"]}
     assert len(cut) == 2 and {c for c, _ in on.info["crotch_keep"]} == cut
     assert "crotch_keep" not in off.info

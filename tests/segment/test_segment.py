@@ -14,15 +14,14 @@ LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
 # asserts the issue's 0.95 for the trunk, except where the trunk still holds the upper arms (below).
 TRUNK_PURITY = 0.95
 TRUNK_PURITY_FLOOR = 0.89  # the cases of _TRUNK_SHORT, and the other tests' bodies with a hanging arm
-# Open cases whose trunk is pure to 0.89 but not 0.95 (measured, O, S, Z and AA on): the swinging arms of walk and
-# run hang against the trunk; AA (upper_arm_claim) gives back most of the upper arm lying in it (run and walk s3
-# reach 0.95 since), and what the trunk keeps is mostly the legs' tops (walk: 105 + 36 leg voxels) and 13-41 voxels
-# an arm along the seam; reach up, subject 1: the truth's shoulder boundary lies 2.5 layers past the arm chains'
-# ends (127 + 127 arm voxels); reach up and run, subject 2: Z (runon_cut) cuts the legs back to the crotch plus one
-# radius and the trunk keeps the thighs' tops (reach up s2 0.960 -> 0.936, legs 0.95 -> 0.99)
+# Open cases whose trunk is pure to 0.89 but not 0.95 (measured at the defaults: O, S, X, AA and AC on, Z off): the
+# swinging arms of walk and run hang against the trunk; AA (upper_arm_claim) gives back most of the upper arm
+# lying in it (run and walk s3 reach 0.95 since), and what the trunk keeps is mostly the legs' tops (walk: 105 + 36
+# leg voxels) and 13-41 voxels an arm along the seam; reach up, subject 1: the truth's shoulder boundary lies 2.5
+# layers past the arm chains' ends (127 + 127 arm voxels)
 _TRUNK_SHORT = {
-    ("walk", None): 0.948, ("walk", 1): 0.946, ("reach_up", 1): 0.921, ("walk", 2): 0.932,
-    ("run", 2): 0.899, ("reach_up", 2): 0.936, ("run", 3): 0.919,
+    ("walk", None): 0.948, ("walk", 1): 0.946, ("reach_up", 1): 0.921, ("walk", 2): 0.942,
+    ("run", 2): 0.913, ("run", 3): 0.919,
 }
 
 
@@ -116,20 +115,22 @@ def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
 # eigenpairs exactly degenerate, which no capture is; every default was measured there (docs/segment.md, "Off the
 # aligned lattice"). Cases that do not hold yet, with their figures (label:purity(size)) at this offset:
 OFF_LATTICE_M = (0.01, 0.01, 0.01)
-_OFF_LATTICE_FAILS = {  # trunk floors as on the aligned lattice; leg tops: Z cuts legs back to the crotch + 1 radius
+_OFF_LATTICE_FAILS = {  # the legs that run on are departure Z's (runon_cut, off by default: docs/segment.md)
+    ("t_pose", None): "7 chains (labels [1, 1, 2, 3, 4, 5, 6]); leg 6:0.59(2070): runs on past the hip into "
+                      "the trunk (851 trunk voxels); leg 5:0.80(1526): runs on past the hip into the trunk "
+                      "(307 trunk voxels)",
+    ("walk", None): "leg 5:0.92(1302): runs on past the hip into the trunk (106 trunk voxels)",
     ("run", None): "trunk 1:0.94(3686): holds {'leg5': 53, 'leg6': 102}",
-    ("reach_up", None): "trunk 1:0.94(3758): holds {'arm3': 49, 'arm4': 49, 'leg6': 61}",
-    ("a_pose", 1): "trunk 1:0.93(4968): holds {'head2': 52, 'arm3': 103, 'arm4': 103}",
+    ("reach_up", None): "leg 5:0.80(1526): runs on past the hip into the trunk (307 trunk voxels)",
+    ("a_pose", 1): "trunk 1:0.94(4912): holds {'head2': 52, 'arm3': 103, 'arm4': 103}",
     ("walk", 1): "arm 3:0.94(492): 30 trunk voxels (shoulder)",
     ("run", 1): "trunk 1:0.78(5869): holds {'arm4': 172, 'leg5': 173, 'leg6': 838}",
+    ("reach_up", 1): "leg 6:0.72(1995): runs on past the hip into the trunk (564 trunk voxels)",
     ("t_pose", 2): "arm 3:0.94(348): 22 trunk voxels (shoulder); arm 4:0.94(348): 22 trunk voxels "
-                   "(shoulder); trunk 1:0.88(2910): holds {'leg5': 173, 'leg6': 173}",
-    ("a_pose", 2): "trunk 1:0.87(2910): holds {'head2': 30, 'leg5': 169, 'leg6': 169}",
-    ("walk", 2): "head 2:0.94(370): 22 trunk voxels (neck)",
-    ("reach_up", 2): "trunk 1:0.87(2890): holds {'leg5': 159, 'leg6': 159}",
-    ("walk", 3): "arm 3:0.95(324): 17 trunk voxels (shoulder); head 2:0.88(438): 54 trunk voxels (neck)",
-    ("run", 2): "the trunk is a Type 2 segment 1:0.90(2874) whose skeleton curve is 1.70 m long, over the "
-                "test's 1.2 m bound for a chain's curve",
+                   "(shoulder); trunk 1:0.93(2740): holds {'leg5': 88, 'leg6': 88}",
+    ("run", 2): "leg 5:0.94(975): runs on past the hip into the trunk (59 trunk voxels)",
+    ("walk", 3): "arm 3:0.95(324): 17 trunk voxels (shoulder); trunk 1:0.95(2925): holds {'arm4': 59, "
+                 "'leg5': 32}",
     ("run", 3): "trunk 1:0.78(3688): holds {'head2': 39, 'arm4': 150, 'leg5': 114, 'leg6': 493}",
 }
 OFF_LATTICE_CASES = [
