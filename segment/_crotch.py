@@ -31,9 +31,9 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from ._params import SegmentParams
+from ._run_on import cross_section_profile
 
 
 def _shared_bins(X: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, chain: int, order: np.ndarray,
@@ -46,28 +46,12 @@ def _shared_bins(X: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, chain: int,
     when at least ``crotch_shared_bins`` of the wide bins are shared; the chains are those in the shared bins.
     """
     n_bins = max(4, int(round(1 / p.runon_step_fraction)))
-    m = order.size
-    cuts = np.linspace(0, m, n_bins + 1).astype(int)
-    cents = np.array([X[order[cuts[i]:cuts[i + 1]]].mean(axis=0) for i in range(n_bins)])
-    in_chain = np.zeros(X.shape[0], bool)
-    in_chain[order] = True
-    body = np.zeros(n_bins)
-    own = np.zeros(n_bins)
+    pieces: list = []
+    # Z's sections (areas; a common scale, so the ratios below are those of node counts)
+    body, own, _, _ = cross_section_profile(X, W, order, n_bins, p.runon_slab_half, pieces)
     share = np.zeros(n_bins)
     partners: list = [set() for _ in range(n_bins)]
-    for i in range(n_bins):
-        j0, j1 = max(0, i - 1), min(n_bins - 1, i + 1)
-        a = cents[j1] - cents[j0]
-        na = np.linalg.norm(a)
-        if na == 0:
-            continue
-        a /= na
-        sl = np.flatnonzero(np.abs((X - cents[i]) @ a) <= p.runon_slab_half)
-        b = order[cuts[i]:cuts[i + 1]]
-        _, lab = connected_components(W[sl][:, sl], directed=False)
-        piece = sl[np.isin(lab, np.unique(lab[np.isin(sl, b)]))]
-        body[i] = piece.size
-        own[i] = in_chain[piece].sum()
+    for i, piece in enumerate(pieces):
         sg = segid[piece]
         other = (sg >= 0) & (sg < n_grown) & (sg != chain)
         share[i] = other.mean() if piece.size else 0.0

@@ -53,7 +53,8 @@ from ._params import SegmentParams
 
 
 def cross_section_profile(X: np.ndarray, W: sp.csr_matrix, order: np.ndarray, n_bins: int,
-                          slab_half: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                          slab_half: float, pieces: list | None = None
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The body's and the chain's own cross-section areas along a chain.
 
     Parameters
@@ -68,6 +69,8 @@ def cross_section_profile(X: np.ndarray, W: sp.csr_matrix, order: np.ndarray, n_
         Equal-count bins along ``order``.
     slab_half : float
         Half-thickness of the slab normal to the chain's local axis (node spacings).
+    pieces : list, optional
+        When given, each bin's slab piece (node indices; empty where the axis is undefined) is appended to it.
 
     Returns
     -------
@@ -91,6 +94,8 @@ def cross_section_profile(X: np.ndarray, W: sp.csr_matrix, order: np.ndarray, n_
         a = cents[j1] - cents[j0]
         na = np.linalg.norm(a)
         if na == 0:
+            if pieces is not None:
+                pieces.append(np.zeros(0, np.int64))
             continue
         a /= na
         axes[i] = a
@@ -101,6 +106,8 @@ def cross_section_profile(X: np.ndarray, W: sp.csr_matrix, order: np.ndarray, n_
         piece = sl[np.isin(lab, seeds)]
         body[i] = piece.size / (2 * slab_half)
         own[i] = in_chain[piece].sum() / (2 * slab_half)
+        if pieces is not None:
+            pieces.append(piece)
     return body, own, cents, axes
 
 
