@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  phase {pt['grid_phase']} (carve margin {pt['carve_margin_m']:.4f} m): eigenbody all "
               f"{100 * row['label_acc_strict']:.1f} % / {100 * row['reg_correct_strict']:.0f} % correct / "
               f"joint median {row['joint_median_mm_mirror']:.1f} mm")
-    print(f"{len(suite.cases)} cases in {res['wall_s']:.0f} s; report: {os.path.join(args.out, 'report.md')}")
+    print(f"{len(suite.cases)} cases{phases} in {res['wall_s']:.0f} s; report: {os.path.join(args.out, 'report.md')}")
     if res["errors"]:
         print(f"{res['errors']} case(s) failed with an error (tracebacks in summary.json)")
         return 1
