@@ -21,6 +21,7 @@ from dataclasses import replace
 import numpy as np
 import scipy.sparse as sp
 
+from ._chains import chain_ends
 from ._params import SegmentParams
 
 __all__ = ["continue_bent_tubes"]
@@ -68,44 +69,37 @@ def continue_bent_tubes(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, si
     pk = replace(p, extend_tube_factor=p.bent_tube_factor)
     thin_cache: dict = {}
     out = []
-    for c in range(n_grown):
-        if c in skip or types[c] not in (1, 2):
+    for c, order, sgn in chain_ends(segid, site, types, n_grown, type2=True):
+        if c in skip:
             continue
-        for sgn in ((1.0, -1.0) if types[c] == 2 else (1.0,)):
-            nodes = np.flatnonzero(segid == c)
-            if nodes.size < 20:
-                break
-            order = nodes[np.argsort(site[nodes], kind="stable")]
-            if sgn < 0:
-                order = order[::-1]
-            end = order[int((1 - p.merge_end_fraction) * order.size):]
-            r = float(np.percentile(depth[end], p.extend_radius_percentile))
-            e = X[end].mean(axis=0)
-            free = np.flatnonzero(segid < 0)
-            ball = free[np.linalg.norm(X[free] - e, axis=1) <= p.bent_tube_ball * r]
-            if ball.size < 20:
-                continue  # a free end
-            rt = float(np.percentile(depth[ball], p.extend_radius_percentile))
-            if rt > p.bent_tube_max_radius_ratio * r:
-                continue  # the trunk past a junction, not a limb's next segment
-            cb = X[ball].mean(axis=0)
-            a = np.linalg.svd(X[ball] - cb, full_matrices=False)[2][0]
-            if (cb - e) @ a < 0:
-                a = -a
-            R = min(p.extend_thin_factor * rt, p.extend_max_thin_fraction * dmax)
-            key = round(R, 2)
-            if key not in thin_cache:
-                thin_cache[key] = thin_mask(idx, R, depth)
-            s0 = float(((X[end] - cb) @ a).max())
-            taken, length, _ = extend_layers(X, W, segid, order, end, ball, a, cb, s0, rt, thin_cache[key], pk)
-            if not taken or length < p.extend_min_length * rt:
-                continue
-            add = np.concatenate(taken)
-            # site values continue the chain's at its own mean rate (site per grid unit along its length)
-            span = float(np.linalg.norm(X[order[-1]] - X[order[0]]))
-            rate = float(np.ptp(site[order])) / max(span, 1e-9)
-            step = rate * (np.maximum((X[add] - cb) @ a - s0, 0.0) + 1.0)
-            segid[add] = c
-            site[add] = site[order[-1]] + sgn * step
-            out.append((c, int(add.size), round(length / max(rt, 1e-9), 1), round(rt / max(r, 1e-9), 2)))
+        end = order[int((1 - p.merge_end_fraction) * order.size):]
+        r = float(np.percentile(depth[end], p.extend_radius_percentile))
+        e = X[end].mean(axis=0)
+        free = np.flatnonzero(segid < 0)
+        ball = free[np.linalg.norm(X[free] - e, axis=1) <= p.bent_tube_ball * r]
+        if ball.size < 20:
+            continue  # a free end
+        rt = float(np.percentile(depth[ball], p.extend_radius_percentile))
+        if rt > p.bent_tube_max_radius_ratio * r:
+            continue  # the trunk past a junction, not a limb's next segment
+        cb = X[ball].mean(axis=0)
+        a = np.linalg.svd(X[ball] - cb, full_matrices=False)[2][0]
+        if (cb - e) @ a < 0:
+            a = -a
+        R = min(p.extend_thin_factor * rt, p.extend_max_thin_fraction * dmax)
+        key = round(R, 2)
+        if key not in thin_cache:
+            thin_cache[key] = thin_mask(idx, R, depth)
+        s0 = float(((X[end] - cb) @ a).max())
+        taken, length, _ = extend_layers(X, W, segid, order, end, ball, a, cb, s0, rt, thin_cache[key], pk)
+        if not taken or length < p.extend_min_length * rt:
+            continue
+        add = np.concatenate(taken)
+        # site values continue the chain's at its own mean rate (site per grid unit along its length)
+        span = float(np.linalg.norm(X[order[-1]] - X[order[0]]))
+        rate = float(np.ptp(site[order])) / max(span, 1e-9)
+        step = rate * (np.maximum((X[add] - cb) @ a - s0, 0.0) + 1.0)
+        segid[add] = c
+        site[add] = site[order[-1]] + sgn * step
+        out.append((c, int(add.size), round(length / max(rt, 1e-9), 1), round(rt / max(r, 1e-9), 2)))
     return out

@@ -36,6 +36,22 @@ def grown_type1_chains(segid: np.ndarray, site: np.ndarray, types, n_grown: int,
         yield c, nodes[np.argsort(site[nodes], kind="stable")]
 
 
+def chain_ends(segid, site, types, n_grown: int, type2: bool):
+    """(chain id, its nodes in site order towards the end to continue, +1 / -1: site values rise / fall towards
+    it) for every grown Type 1 chain of 20 nodes or more (its attached end: the high site values), and with
+    ``type2`` both ends of every such Type 2 chain (grown from its middle, either end may be attached). Read when
+    each is reached (a Type 2 chain's second end sees its first end's continuation)."""
+    for c in range(n_grown):
+        if types[c] != 1 and not (type2 and types[c] == 2):
+            continue
+        for sgn in ((1.0, -1.0) if types[c] == 2 else (1.0,)):
+            nodes = np.flatnonzero(segid == c)
+            if nodes.size < 20:
+                break
+            order = nodes[np.argsort(site[nodes], kind="stable")]
+            yield c, (order if sgn > 0 else order[::-1]), sgn
+
+
 def end_axis(X: np.ndarray, order: np.ndarray, frac: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The end zone of a chain and the axis out of it.
 

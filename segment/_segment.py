@@ -13,7 +13,7 @@ from capture import EigenbodyError
 
 from ._bend import continue_bent_chains, start_cluster_size
 from ._bent_tube import continue_bent_tubes
-from ._chains import end_axis
+from ._chains import chain_ends, end_axis
 from ._contact import chains_across_contacts, chains_split_by, cut_contacts, split_clasped_chains
 from ._continued_trim import trim_continued_chains
 from ._crotch import keep_crotch_cuts
@@ -1359,7 +1359,7 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
     dmax = float(depth.max())
     thin_cache: dict = {}
     out = []
-    for c, order, sgn in _chain_ends(segid, site, types, n_grown, p.extend_type2_chains):
+    for c, order, sgn in chain_ends(segid, site, types, n_grown, p.extend_type2_chains):
         if only is not None and c != only:
             continue
         end = order[int((1 - frac) * order.size):]
@@ -1407,22 +1407,6 @@ def _extend_chains(idx, W, segid, site, types, n_grown, depth, p: SegmentParams,
         site[add] = site[order].max() + step if sgn > 0 else site[order].min() - step
         out.append((c, int(add.size), round(length / max(r, 1e-9), 1)))
     return out
-
-
-def _chain_ends(segid, site, types, n_grown: int, type2: bool):
-    """(chain id, its nodes in site order towards the end to continue, +1 / -1: site values rise / fall towards
-    it) for every grown Type 1 chain of 20 nodes or more (its attached end: the high site values), and with
-    ``type2`` both ends of every such Type 2 chain (grown from its middle, either end may be attached). Read when
-    each is reached (a Type 2 chain's second end sees its first end's continuation)."""
-    for c in range(n_grown):
-        if types[c] != 1 and not (type2 and types[c] == 2):
-            continue
-        for sgn in ((1.0, -1.0) if types[c] == 2 else (1.0,)):
-            nodes = np.flatnonzero(segid == c)
-            if nodes.size < 20:
-                break
-            order = nodes[np.argsort(site[nodes], kind="stable")]
-            yield c, (order if sgn > 0 else order[::-1]), sgn
 
 
 def _extend_layers(X, W, segid, order, end, win, a, o0, s0, r, thin, p: SegmentParams):
