@@ -7,7 +7,7 @@ coordinates). Everything here is plain arrays; the records are built in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.interpolate import BSpline, make_smoothing_spline
@@ -16,7 +16,7 @@ from scipy.linalg import get_lapack_funcs
 from ._params import SegmentParams
 from ._spread_trim import spread_prefix
 
-__all__ = ["GrownChain", "grow_chains", "fit_curve"]
+__all__ = ["GrownChain", "grow_chains", "fit_curve", "resolution_params"]
 
 _GBSV = get_lapack_funcs(("gbsv",), (np.zeros((1, 1)),))[0]  # float64 banded solve
 try:  # the routine behind BSpline.design_matrix (private; the public call is the fallback)
@@ -243,6 +243,39 @@ def _line_error(P, u):
     Q = P - P.mean(axis=0)
     R = Q - np.outer(Q @ u, u)
     return float(np.sqrt(np.mean(np.sum(R * R, axis=1))))
+
+
+def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
+    """``p`` with the growing's stop test scaled to the node spacing (``end_error_reference_voxel_m``).
+
+    The end error is the mean distance in eigenspace of a step's new nodes from the end spline refitted with
+    them (``_grow_one``). The eigenmap itself converges with the voxel size (its eigenvalues over h^2 agree
+    within 10 % at 1.44, 2 and 2.5 cm on synth bodies), but at a junction the end error a step reaches is
+    not a property of the continuous body: on finer lattices it rises more slowly (a leg of the default
+    subject at 1.44 cm reaches the crotch with end errors of 0.003-0.016 for some 40 steps and runs on up
+    the pelvis below the 0.02 that stops it at 2 cm within 6 steps). Below the reference node spacing the
+    threshold is therefore taken in proportion to the spacing, ``end_error_threshold * spacing /
+    end_error_reference_voxel_m``; at and above the reference it is left as it is (at 2.5 cm the
+    proportional threshold, 0.025, was measured to lose 3 of the 24 open cases). This is an empirical
+    scaling, the identity at the reference (2 cm, where every default was measured) by construction;
+    ``end_trim_fraction`` is a fraction of the threshold and follows it.
+
+    Parameters
+    ----------
+    p : SegmentParams
+    spacing : float
+        Node spacing in the points' units (metres for voxels: a spacing at or above the reference, such
+        as 1 for pixels or a unit grid, is left unscaled).
+
+    Returns
+    -------
+    SegmentParams
+        ``p`` itself when nothing is scaled, else a copy with ``end_error_threshold`` scaled.
+    """
+    ref = p.end_error_reference_voxel_m
+    if not ref > 0 or not spacing > 0 or spacing >= ref * (1 - 1e-6):
+        return p  # (1e-6: a spacing estimated from points at the reference size is the reference)
+    return replace(p, end_error_threshold=p.end_error_threshold * float(spacing) / ref)
 
 
 def fit_window(p: SegmentParams, n0: int) -> int:
