@@ -110,15 +110,19 @@ class SegmentParams:
     """Stop growing when the new nodes' mean residual from the end spline exceeds this (scaled eigenspace units)."""
     end_error_relative_threshold: float = 0.01
     """... and (both must hold) the end error divided by the t-extent of the end window exceeds this (0: the paper's test alone)."""
-    end_error_reference_voxel_m: float = 0.02
-    """Node spacing (metres) at which ``end_error_threshold`` holds; on finer lattices the threshold is taken in
-    proportion to the spacing, ``end_error_threshold * spacing / end_error_reference_voxel_m``, and at or above
-    it as it is (``_spline.resolution_params``; 0: off). An empirical scaling, the identity at 2 cm (where
-    every default was measured) by construction: at a junction the end error rises more slowly on finer
-    lattices, and a leg at 1.44 cm ran on up the pelvis below 0.02. Exact voxels, the 24 open cases, six-chain
-    test at trunk 0.87 / 0.90 / 0.93 / 0.95: 1.44 cm 10 / 9 / 6 / 6 -> 20 / 16 / 10 / 5; 2 cm and every
-    2 cm lattice identical; 2.5 cm unchanged (the proportional 0.025 there: 14 -> 11 at 0.87, so not
-    applied above the reference). Standard suite carved at 1.5 cm: docs/segment.md, "Resolution"."""
+    reference_voxel_m: float = 0.02
+    """Node spacing (metres) at which the defaults were measured (2 cm); on finer lattices two kinds of threshold
+    are rescaled to the node spacing h (``_spline.resolution_params``), at and above it none (0: off).
+    ``end_error_threshold`` is taken in proportion, ``x h / reference_voxel_m``: at a junction the end error
+    rises more slowly on finer lattices (a leg at 1.44 cm ran on up the pelvis below 0.02). The depth-excess
+    tolerances of departures O and S written in node spacings (``fork_max_excess``, ``fork_max_end_excess``,
+    ``junction_tol``, ``junction_max_end_excess``) are held in metres, ``x reference_voxel_m / h``: they bound
+    how much deeper the body is than a tube, a length (at 1.44 cm fork_chains found no fork). Empirical
+    scalings, the identity at 2 cm by construction. Exact voxels, the 24 open cases, six-chain test at trunk
+    0.87 / 0.90 / 0.93 / 0.95: 1.44 cm 10 / 9 / 6 / 6 -> 20 / 16 / 10 / 5 (threshold alone) -> 21 / 21 / 15 / 10
+    (both), trunk mean 0.887 -> 0.931; 2 cm and every 2 cm lattice identical; 2.5 cm unchanged (scaled there
+    too, the threshold 0.025 gave 14 -> 11 at 0.87, the metric tolerances 14 -> 14 with trunk mean 0.924 ->
+    0.907, so neither is applied above the reference). docs/segment.md, "Resolution"."""
     end_trim_fraction: float = 0.5
     """After stopping, drop trailing steps whose end error exceeded this fraction of the threshold (junction onset)."""
     end_trim_factor: float = 3.0
@@ -792,9 +796,8 @@ class SegmentParams:
             raise EigenbodyError(f"SegmentParams.n_dims: expected >= 1, got {self.n_dims}")
         if self.n0 < 3:
             raise EigenbodyError(f"SegmentParams.n0: expected >= 3, got {self.n0}")
-        if not self.end_error_reference_voxel_m >= 0:
-            raise EigenbodyError("SegmentParams.end_error_reference_voxel_m: expected >= 0 (0: off), got "
-                                 f"{self.end_error_reference_voxel_m}")
+        if not self.reference_voxel_m >= 0:
+            raise EigenbodyError(f"SegmentParams.reference_voxel_m: expected >= 0 (0: off), got {self.reference_voxel_m}")
         if not 0 < self.theta_max_deg < 90:
             raise EigenbodyError(f"SegmentParams.theta_max_deg: expected in (0, 90), got {self.theta_max_deg}")
         if not 0 <= self.unassigned_fraction < 1:

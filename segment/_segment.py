@@ -27,7 +27,7 @@ from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._run_on import cut_run_on_chains
 from ._shoulder import trim_to_tube
 from ._solids import redecide_junctions
-from ._spline import fit_curve, grow_chains, resolution_params
+from ._spline import EXCESS_FIELDS, fit_curve, grow_chains, resolution_params
 from ._upperarm import claim_pressed_upper_arms
 
 __all__ = ["segment_grid", "segment_nodes", "build_end_graph", "local_thin_mask"]
@@ -115,8 +115,8 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     report, close = _reporter(progress)
     t0 = time.perf_counter()
     info: dict = {"params": p.as_dict(), "timings_s": timings, "connectivity": conn}
-    p = resolution_params(p, spacing)  # the stop threshold below the reference node spacing
-    info["end_error_threshold"] = p.end_error_threshold
+    p = resolution_params(p, spacing)  # thresholds rescaled below the reference node spacing (2 cm)
+    info["resolution_scaled"] = {k: getattr(p, k) for k in ("end_error_threshold", *EXCESS_FIELDS)}
 
     def fail(msg, **kw):
         close()

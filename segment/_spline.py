@@ -245,20 +245,31 @@ def _line_error(P, u):
     return float(np.sqrt(np.mean(np.sum(R * R, axis=1))))
 
 
-def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
-    """``p`` with the growing's stop test scaled to the node spacing (``end_error_reference_voxel_m``).
+# depth-excess tolerances (node spacings) of departures O and S that resolution_params holds in metres
+EXCESS_FIELDS = ("fork_max_excess", "fork_max_end_excess", "junction_tol", "junction_max_end_excess")
 
-    The end error is the mean distance in eigenspace of a step's new nodes from the end spline refitted with
-    them (``_grow_one``). The eigenmap itself converges with the voxel size (its eigenvalues over h^2 agree
-    within 10 % at 1.44, 2 and 2.5 cm on synth bodies), but at a junction the end error a step reaches is
-    not a property of the continuous body: on finer lattices it rises more slowly (a leg of the default
-    subject at 1.44 cm reaches the crotch with end errors of 0.003-0.016 for some 40 steps and runs on up
-    the pelvis below the 0.02 that stops it at 2 cm within 6 steps). Below the reference node spacing the
-    threshold is therefore taken in proportion to the spacing, ``end_error_threshold * spacing /
-    end_error_reference_voxel_m``; at and above the reference it is left as it is (at 2.5 cm the
-    proportional threshold, 0.025, was measured to lose 3 of the 24 open cases). This is an empirical
-    scaling, the identity at the reference (2 cm, where every default was measured) by construction;
-    ``end_trim_fraction`` is a fraction of the threshold and follows it.
+
+def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
+    """``p`` with its resolution-dependent thresholds rescaled to the node spacing (``reference_voxel_m``).
+
+    The eigenmap itself converges with the voxel size (on synth bodies its eigenvalues over h^2 agree within
+    10 % at 1.44, 2 and 2.5 cm, in the same order), but two kinds of threshold do not:
+
+    * ``end_error_threshold``: the end error is the mean distance in eigenspace of a step's new nodes from
+      the end spline refitted with them (``_grow_one``). At a junction it rises more slowly on a finer
+      lattice: a leg of the default subject at 1.44 cm reaches the crotch with end errors of 0.003-0.016 for
+      some 40 steps and runs on up the pelvis below the 0.02 that stops it at 2 cm within 6 steps. Below the
+      reference spacing the threshold is taken in proportion to the spacing, ``x spacing /
+      reference_voxel_m`` (``end_trim_fraction`` is a fraction of it and follows).
+    * ``EXCESS_FIELDS``: departures O and S compare the body's depth with a tube's, and these tolerances
+      bound the excess in node spacings; an excess is a length, and in node spacings it shrinks in metres on
+      a finer lattice (at 1.44 cm fork_chains found no fork on the T pose). Below the reference they are held
+      in metres, ``x reference_voxel_m / spacing``.
+
+    At and above the reference nothing is scaled: at 2.5 cm the proportional threshold lost 3 of the 24 open
+    cases and the metric tolerances lowered the trunk's mean purity (0.924 -> 0.907), where depth is
+    quantised more coarsely than these tolerances. Both are empirical scalings, the identity at the reference
+    (2 cm, where every default was measured) by construction.
 
     Parameters
     ----------
@@ -270,12 +281,14 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
     Returns
     -------
     SegmentParams
-        ``p`` itself when nothing is scaled, else a copy with ``end_error_threshold`` scaled.
+        ``p`` itself when nothing is scaled, else a copy with those fields scaled.
     """
-    ref = p.end_error_reference_voxel_m
+    ref = p.reference_voxel_m
     if not ref > 0 or not spacing > 0 or spacing >= ref * (1 - 1e-6):
         return p  # (1e-6: a spacing estimated from points at the reference size is the reference)
-    return replace(p, end_error_threshold=p.end_error_threshold * float(spacing) / ref)
+    f = float(spacing) / ref
+    return replace(p, end_error_threshold=p.end_error_threshold * f,
+                   **{k: getattr(p, k) / f for k in EXCESS_FIELDS})
 
 
 def fit_window(p: SegmentParams, n0: int) -> int:
