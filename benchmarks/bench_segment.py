@@ -40,6 +40,7 @@ purity of each chain against synth's labels.
     python benchmarks/bench_segment.py --open-cases [--set contact_edge_ratio=0 merge_broken_chains=False]
     python benchmarks/bench_segment.py --open-cases --offset-m 0.01 0.01 0.01   # the body off the lattice's mirror plane
     python benchmarks/bench_segment.py --lattices [--set ...]   # the open cases on seven lattices, a row each (~3 min)
+    python benchmarks/bench_segment.py --resolutions [--set ...]   # the open cases at 1.44-2.5 cm, scaling off/on (~8 min)
     python benchmarks/bench_segment.py --no-baselines --sizes 20000
     python benchmarks/bench_segment.py --quick --sizes --body-voxel-m 0.0144   # bodies at 1.44 cm (~20k voxels), no eigen table
     python benchmarks/bench_segment.py --residual-plot docs/segment/lobpcg_residuals_60k.png   # LOBPCG residuals
@@ -513,6 +514,29 @@ def lattice_study(overrides: dict) -> None:
               + f" | {r['trunk_mean']:.3f} |", flush=True)
 
 
+# --resolutions: the open cases at several voxel sizes, SegmentParams.reference_voxel_m off and on (the default)
+RESOLUTIONS_M = (0.0144, 0.017, 0.02, 0.025)
+
+
+def resolution_study(overrides: dict) -> None:
+    """``open_cases`` on the aligned lattice at every voxel size of ``RESOLUTIONS_M``: a row with the
+    resolution scaling off (``reference_voxel_m=0``: the thresholds as written, measured at 2 cm) and one with
+    ``overrides`` (none: the defaults, where below 2 cm the stop threshold is proportional to the node spacing
+    and O's and S's depth tolerances are held in metres), measured in the same run."""
+    floors = (0.87, 0.90, 0.93, 0.95)
+    print(f"open cases (6 poses x 4 subjects), aligned lattice; reference_voxel_m off vs {overrides or 'the defaults'}")
+    print("| voxel | scaling | one chain per part | passing at trunk " + " / ".join(f"{f:.2f}" for f in floors)
+          + " | trunk mean | time, 24 cases |")
+    print("|---|---|---|---|---|---|")
+    for vs in RESOLUTIONS_M:
+        for name, kw in (("off", {**overrides, "reference_voxel_m": 0.0}), ("on", overrides)):
+            t = time.perf_counter()
+            r = open_cases(kw, vs, verbose=False)
+            print(f"| {100 * vs:g} cm | {name} | {r['six']} / {r['n']} | "
+                  + " / ".join(str(int(r["passing"][f])) for f in floors)
+                  + f" | {r['trunk_mean']:.3f} | {time.perf_counter() - t:.0f} s |", flush=True)
+
+
 # --tolerance-study: candidate (solver, residual_tol) settings, each written out in full (both
 # switches), so the table does not move when SegmentParams' defaults do.
 _INF = float("inf")
@@ -777,6 +801,8 @@ def main(argv=None) -> int:
     ap.add_argument("--heading-deg", type=float, default=0.0, help="--open-cases: the body's heading, degrees")
     ap.add_argument("--lattices", action="store_true",
                     help="the open cases on seven lattices (aligned, shifted, turned, 1.44 and 2.5 cm): a row each")
+    ap.add_argument("--resolutions", action="store_true",
+                    help="the open cases at 1.44, 1.7, 2 and 2.5 cm, reference_voxel_m off and on: a row each (~8 min)")
     ap.add_argument("--tolerance-study", action="store_true",
                     help="segmentations at candidate residual_tol / LOBPCG settings against converged ones, and"
                          " their times: 38 bodies, 10 settings each, then an A/B of the former and current default with"
@@ -799,6 +825,11 @@ def main(argv=None) -> int:
         import ast
 
         lattice_study({k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in args.set)})
+        return 0
+    if args.resolutions:
+        import ast
+
+        resolution_study({k: ast.literal_eval(v) for k, v in (a.split("=", 1) for a in args.set)})
         return 0
     if args.contact is not None:
         contact_study(args.contact or None)
