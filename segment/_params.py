@@ -111,21 +111,29 @@ class SegmentParams:
     end_error_relative_threshold: float = 0.01
     """... and (both must hold) the end error divided by the t-extent of the end window exceeds this (0: the paper's test alone)."""
     reference_voxel_m: float = 0.02
-    """Node spacing (metres) at which the defaults were measured (2 cm); on finer lattices three kinds of
-    threshold are rescaled to the node spacing h (``_spline.resolution_params``), at and above it none (0: off).
-    ``end_error_threshold`` and ``step_fraction`` are taken in proportion, ``x h / reference_voxel_m``: at a
-    junction the end error rises more slowly on finer lattices (a leg at 1.44 cm ran on up the pelvis below
-    0.02), and a step of 0.5 N0 (N0 grows as h^-3) outgrows a limb's one-voxel layer (h^-2) and takes stale
-    frontier nodes (legs stopped below the knee). The depth-excess tolerances of departures O and S written in
-    node spacings (``fork_max_excess``, ``fork_max_end_excess``, ``junction_tol``, ``junction_max_end_excess``)
-    are held in metres, ``x reference_voxel_m / h``: they bound how much deeper the body is than a tube, a
-    length (at 1.44 cm fork_chains found no fork). Empirical scalings, the identity at 2 cm by construction.
-    Exact voxels, the 24 open cases, six-chain test at trunk 0.87 / 0.90 / 0.93 / 0.95, off -> on: aligned
-    1.44 cm 10 / 9 / 6 / 6 -> 20 / 18 / 10 / 6 (trunk mean 0.887 -> 0.932), 1.44 cm shifted (1, 1, 1) cm
-    8 / 8 / 4 / 1 -> 18 / 18 / 13 / 6 (0.891 -> 0.926); 2 cm and every 2 cm lattice identical; 2.5 cm
-    unchanged (there the proportional threshold 0.025 lost 3 cases at 0.87 and the metric tolerances lowered
-    the trunk mean 0.924 -> 0.907, so nothing is scaled above the reference). The whole segmentation at 1.44
-    cm takes about twice as long (shorter steps). docs/segment.md, "Resolution"."""
+    """Node spacing (metres) at which the defaults were measured (2 cm); on finer lattices two kinds of threshold
+    are rescaled to the node spacing h (``_spline.resolution_params``), at and above it none (0: off).
+    ``end_error_threshold`` is taken in proportion, ``x h / reference_voxel_m``: at a junction the end error
+    rises more slowly on finer lattices (a leg at 1.44 cm ran on up the pelvis below 0.02). The depth-excess
+    tolerances of departures O and S written in node spacings (``fork_max_excess``, ``fork_max_end_excess``,
+    ``junction_tol``, ``junction_max_end_excess``) are held in metres, ``x reference_voxel_m / h``: they bound
+    how much deeper the body is than a tube, a length (at 1.44 cm fork_chains found no fork). Empirical
+    scalings, the identity at 2 cm by construction. Exact voxels, the 24 open cases, six-chain test at trunk
+    0.87 / 0.90 / 0.93 / 0.95, off -> on: aligned 1.44 cm 10 / 9 / 6 / 6 -> 21 / 21 / 15 / 10 (trunk mean
+    0.887 -> 0.931), 1.44 cm shifted (1, 1, 1) cm 8 / 8 / 4 / 1 -> 10 / 9 / 7 / 5, aligned 1.7 cm 14 / 13 / 9 /
+    7 -> 17 / 16 / 13 / 10; 2 cm and every 2 cm lattice identical; 2.5 cm unchanged (there the proportional
+    threshold 0.025 lost 3 cases at 0.87 and the metric tolerances lowered the trunk mean 0.924 -> 0.907, so
+    nothing is scaled above the reference). Standard suite carved at 1.5 cm (one grid phase), mirror-invariant
+    label accuracy / registered / joint median: 83.6 % / 73 % / 28.7 mm -> 83.7 % / 77 % / 24.9 mm (O and S
+    do not reach register: the threshold alone gives the same). docs/segment.md, "Resolution"."""
+    reference_step_scaling: bool = False
+    """... below ``reference_voxel_m`` also take ``step_fraction`` in proportion to the node spacing: a step of
+    0.5 N0 (N0 = n0_fraction n grows as h^-3) outgrows a limb's one-voxel layer (h^-2) and takes stale frontier
+    nodes (at 1.44 cm subject 1's legs stopped below the knee). Off by default: exact voxels at 1.44 cm shifted
+    (1, 1, 1) cm 10 / 9 / 7 / 5 -> 18 / 18 / 13 / 6 of the 24 open cases, aligned 21 / 21 / 15 / 10 -> 20 / 18 /
+    10 / 6, the segmentation about twice as slow; on the standard suite carved at 1.5 cm registered 77 % -> 73 %
+    (5 registrations lost: arms_at_sides s4, hands_clasped s3, hand_on_knee s1, leg_raised s4, noisy sit s3; 2
+    gained: stand s3, leg_raised s1), joint median 24.9 -> 25.1 mm."""
     end_trim_fraction: float = 0.5
     """After stopping, drop trailing steps whose end error exceeded this fraction of the threshold (junction onset)."""
     end_trim_factor: float = 3.0

@@ -253,7 +253,7 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
     """``p`` with its resolution-dependent thresholds rescaled to the node spacing (``reference_voxel_m``).
 
     The eigenmap itself converges with the voxel size (on synth bodies its eigenvalues over h^2 agree within
-    10 % at 1.44, 2 and 2.5 cm, in the same order), but three kinds of threshold do not:
+    10 % at 1.44, 2 and 2.5 cm, in the same order), but these thresholds do not:
 
     * ``end_error_threshold``: the end error is the mean distance in eigenspace of a step's new nodes from
       the end spline refitted with them (``_grow_one``). At a junction it rises more slowly on a finer
@@ -265,12 +265,13 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
       bound the excess in node spacings; an excess is a length, and in node spacings it shrinks in metres on
       a finer lattice (at 1.44 cm fork_chains found no fork on the T pose). Below the reference they are held
       in metres, ``x reference_voxel_m / spacing``.
-    * ``step_fraction``: a step adds ``step_fraction x N0`` nodes, and N0 (``n0_fraction`` of the nodes) grows
+    * ``step_fraction``, only with ``reference_step_scaling`` (off by default): a step adds ``step_fraction x N0`` nodes, and N0 (``n0_fraction`` of the nodes) grows
       as h^-3 while a limb's cross-section, the one layer of free nodes the step is drawn from, grows as h^-2:
       at 1.44 cm the step (50 nodes for subject 1) exceeds the calf's layer (45 voxels), takes the frontier's
       stale nodes behind the end with it, and the end error jumps (0.007 -> 0.055: the legs stopped below
       the knees). Below the reference it is taken in proportion to the spacing, ``x spacing /
-      reference_voxel_m``, so that the step stays about the same share of a layer.
+      reference_voxel_m``, so that the step stays about the same share of a layer. Off by default: on the
+      standard suite carved at 1.5 cm it lost 5 registrations and gained 2 (77 % -> 73 % registered).
 
     At and above the reference nothing is scaled: at 2.5 cm the proportional threshold lost 3 of the 24 open
     cases and the metric tolerances lowered the trunk's mean purity (0.924 -> 0.907), where depth is
@@ -293,7 +294,8 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
     if not ref > 0 or not spacing > 0 or spacing >= ref * (1 - 1e-6):
         return p  # (1e-6: a spacing estimated from points at the reference size is the reference)
     f = float(spacing) / ref
-    return replace(p, end_error_threshold=p.end_error_threshold * f, step_fraction=p.step_fraction * f,
+    step = p.step_fraction * f if p.reference_step_scaling else p.step_fraction
+    return replace(p, end_error_threshold=p.end_error_threshold * f, step_fraction=step,
                    **{k: getattr(p, k) / f for k in EXCESS_FIELDS})
 
 

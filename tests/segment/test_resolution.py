@@ -2,10 +2,11 @@
 
 The six-chain check of test_segment.py (exactly six chains, one per part, limbs >= 0.95 pure, the trunk >= 0.87)
 on open poses voxelised at 1.44 cm and 2.5 cm, on synth's aligned lattice and shifted by (1, 1, 1) cm. At 1.44 cm
-the cases below failed before ``reference_voxel_m`` (below 2 cm the stop threshold and the step in proportion to
-the node spacing, O's and S's depth tolerances in metres): a leg ran on up the pelvis (t_pose; t_pose of subject 2
-shifted) or both stopped short (subject 1), the trunk kept a leg (star of subject 2). The strict xfails hold their
-figures (label:purity(size)).
+the cases below failed before ``reference_voxel_m`` (below 2 cm the stop threshold in proportion to the node
+spacing, O's and S's depth tolerances in metres): a leg ran on up the pelvis (t_pose, walk of subject 3) or the
+trunk kept a leg (star of subject 2). The shifted cases need ``reference_step_scaling`` too (off by default: the
+step in proportion to the node spacing), without which both legs stop short (subject 1) or one runs on. The
+strict xfails hold their figures (label:purity(size)).
 """
 
 import numpy as np
@@ -18,9 +19,11 @@ LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
 TRUNK_FLOOR = 0.87
 SHIFT = (0.01, 0.01, 0.01)
 ALIGNED = (0.0, 0.0, 0.0)
+STEP = SegmentParams(reference_step_scaling=True)  # the shifted cases (below)
 
 _FAILS = {
-    (0.0144, "walk", 2, ALIGNED): "leg 5:0.93(2560) (trunk 0.95; before: trunk 0.80)",
+    (0.0144, "walk", 2, ALIGNED): "trunk 1:0.76(9066): the right leg's chain stops at the knee, 6:1.00(1086), its "
+                                  "thigh stays in the trunk",
     (0.025, "walk", 1, ALIGNED): "5 chains: 3:0.83(247) 2:0.96(363) 5:1.00(647) 4:0.96(257) 1:0.72(3145), no right "
                                  "leg (2.5 cm is left as it was)",
     (0.025, "t_pose", None, ALIGNED): "arms 0.94(237): the shoulder's top (2.5 cm is left as it was)",
@@ -28,9 +31,9 @@ _FAILS = {
 CASES = [
     (0.0144, "t_pose", None, ALIGNED),  # before: leg 5:0.83(3866), run on up the pelvis
     (0.0144, "star", 2, ALIGNED),  # before: trunk 1:0.72(9679)
-    (0.0144, "t_pose", 1, SHIFT),  # before: legs 2321 / 2263 voxels, trunk 1:0.77(16105)
-    (0.0144, "t_pose", 2, SHIFT),  # before: 7 chains, leg 5:0.55(4462)
-    (0.0144, "reach_up", 3, SHIFT),  # before: leg 6:0.69(3152)
+    (0.0144, "walk", 3, ALIGNED),  # before: leg 5:0.87(2448)
+    (0.0144, "t_pose", 1, SHIFT),  # before: legs 2321 / 2263 voxels, trunk 1:0.77(16105); no step: 0.79
+    (0.0144, "reach_up", 3, SHIFT),  # before: leg 6:0.69(3152); no step: 5:0.93(2302)
     *_FAILS,
 ]
 PARAMS = [pytest.param(*c, marks=[pytest.mark.xfail(strict=True, reason=_FAILS[c])] if c in _FAILS else [],
@@ -48,7 +51,7 @@ def _table(seg, lab):
 
 @pytest.mark.parametrize(("voxel_size_m", "pose", "subject", "position_m"), PARAMS)
 def test_open_pose_at_other_voxel_sizes_gives_six_pure_chains(shapes, voxel_size_m, pose, subject, position_m):
-    seg = shapes.segment_body(pose, voxel_size_m, subject, None, position_m)
+    seg = shapes.segment_body(pose, voxel_size_m, subject, STEP if position_m == SHIFT else None, position_m)
     _, _, lab = shapes.synth_body(pose, voxel_size_m, subject, position_m)
     assert seg.ok, seg.message
     table = _table(seg, lab)
@@ -66,7 +69,7 @@ def test_before_the_scaling_the_fixed_case_failed(shapes):
     on = shapes.segment_body("t_pose", 0.0144, None)
     scaled = on.info["resolution_scaled"]
     assert scaled["end_error_threshold"] == pytest.approx(0.0144)
-    assert scaled["step_fraction"] == pytest.approx(0.5 * 0.72)
+    assert scaled["step_fraction"] == SegmentParams().step_fraction  # reference_step_scaling is off
     assert scaled["fork_max_excess"] == pytest.approx(0.75 / 0.72)
 
 
@@ -77,7 +80,8 @@ def test_resolution_params_scale_below_the_reference_only():
     assert resolution_params(p, 0.025) is p and resolution_params(p, 1.0) is p  # coarser; pixels, unit grids
     half = resolution_params(p, 0.01)
     assert half.end_error_threshold == pytest.approx(0.5 * p.end_error_threshold)
-    assert half.step_fraction == pytest.approx(0.5 * p.step_fraction)
+    assert half.step_fraction == p.step_fraction
+    assert resolution_params(STEP, 0.01).step_fraction == pytest.approx(0.5 * p.step_fraction)
     assert half.junction_tol == pytest.approx(2 * p.junction_tol)
     off = SegmentParams(reference_voxel_m=0.0)
     assert resolution_params(off, 0.01) is off
