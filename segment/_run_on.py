@@ -51,6 +51,13 @@ from scipy.sparse.csgraph import connected_components
 from ._chains import grown_type1_chains
 from ._params import SegmentParams
 
+# To become SegmentParams fields (runon_axis_bins, runon_tube_radii); segment/_params.py was another helper's
+# file in session 9. The limb's axis at a cut: through the centroids of this many bins before the widening (3
+# of 20: the thigh's top 15 %) ...
+AXIS_BINS = 3
+# ... and the chain keeps past that plane only its nodes within this many limb radii of that axis.
+TUBE_RADII = 1.5
+
 
 def cross_section_profile(X: np.ndarray, W: sp.csr_matrix, order: np.ndarray, n_bins: int,
                           slab_half: float, pieces: list | None = None
@@ -163,15 +170,25 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
         if k_cut is None:
             continue
         m = order.size
-        # the limb goes on past where the body widens (the crotch) by about its own radius (to the hip joint):
-        # keep what lies within runon_keep_radii limb radii of that plane
-        a = cents[k_cut] - cents[k_cut - 1]
-        a /= max(np.linalg.norm(a), 1e-12)
+        # the limb goes on past where the body widens (the crotch) towards the hip joint: keep what lies within
+        # runon_keep_radii limb radii past the plane where it widened, that plane taken across the limb's own
+        # axis (through the centroids of the AXIS_BINS bins before the widening), and within TUBE_RADII limb
+        # radii of that axis. The chain's own direction at the widening points where it ran on (into the pelvis,
+        # or along a trunk bent forward): a plane across it keeps one side of the thigh's top and the skeleton
+        # curve's end bends off the thigh's axis (hip 15-49 mm off the thigh's line); the tube keeps a bent
+        # trunk (bow) given back
         p0 = 0.5 * (cents[k_cut] + cents[k_cut - 1])
         radius = float(np.sqrt(own[k_cut - 1] / np.pi))
+        u = cents[k_cut - 1] - cents[max(0, k_cut - 1 - AXIS_BINS)]
+        u /= max(np.linalg.norm(u), 1e-12)
         b0 = int(k_cut * m / n_bins)
         past = order[b0:]
-        keep = np.concatenate([order[:b0], past[(X[past] - p0) @ a <= p.runon_keep_radii * radius]])
+        r = X[past] - cents[k_cut - 1]
+        along = r @ u
+        perp = np.linalg.norm(r - np.outer(along, u), axis=1)
+        kp = (along <= float((p0 - cents[k_cut - 1]) @ u) + p.runon_keep_radii * radius) \
+            & (perp <= TUBE_RADII * radius)
+        keep = np.concatenate([order[:b0], past[kp]])
         # what the cut divides from the chain's free end goes too
         nc, lab = connected_components(W[keep][:, keep], directed=False)
         if nc > 1:
