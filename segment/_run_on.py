@@ -34,8 +34,14 @@ its free half.
   there holds both thighs).
 * The chain keeps its nodes up to ``runon_keep_radii`` limb radii past the
   plane where the body widened (a thigh goes on past the crotch towards the
-  hip joint) and gives back the rest (free, for the remainder), with whatever
-  that divides from its free end.
+  hip joint), and within ``TUBE_RADII`` limb radii of the limb's axis, and
+  gives back the rest (free, for the remainder), with whatever that divides
+  from its free end. The plane lies across the limb's own axis (through the
+  centroids of the ``AXIS_BINS`` bins before the widening), not across the
+  chain's direction at the widening: that points where the chain ran on, and
+  a plane across it keeps one side of the thigh's top higher than the other;
+  the skeleton curve's end then bends off the thigh's axis (carves: 15-49 mm
+  off the true hip-knee line) and register's hip and junction tube with it.
 
 A chain whose bins hold fewer than ``runon_min_bin_layers`` layers of its own
 largest section is left alone (a small or coarse body's short chain: the
@@ -189,10 +195,12 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
         kp = (along <= float((p0 - cents[k_cut - 1]) @ u) + p.runon_keep_radii * radius) \
             & (perp <= TUBE_RADII * radius)
         keep = np.concatenate([order[:b0], past[kp]])
-        # what the cut divides from the chain's free end goes too
+        # what the cut divides from the limb goes too: the limb is the piece holding most of the chain's nodes
+        # before the cut (not the piece of the chain's first node, which may be a stray node: a_pose s1 and
+        # hand_on_head s1 at the standard suite's grid phase 0.065 lost 96-97 % of a leg chain that way)
         nc, lab = connected_components(W[keep][:, keep], directed=False)
         if nc > 1:
-            keep = keep[lab == lab[0]]
+            keep = keep[lab == np.bincount(lab[:b0], minlength=nc).argmax()]
         give = np.setdiff1d(order, keep)
         segid[give] = -1
         site[give] = np.nan
