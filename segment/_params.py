@@ -567,9 +567,21 @@ class SegmentParams:
     runon_min_fraction: float = 0.2
     """... and they hold at least this share of the chain (a leg stopped at the crotch has 2-3 thick bins of
     20, the slab there holding both thighs)."""
-    runon_keep_radii: float = 1.0
+    runon_keep_radii: float = 1.5
     """... the chain keeps its nodes up to this many limb radii (the own section's, just before the widening)
-    past the plane where the body widens (a leg goes on past the crotch to the hip joint)."""
+    past the plane where the body widens (a leg goes on past the crotch to the hip joint). 1.5 with the cut
+    across the limb's axis (runon_axis_bins): standard suite with Z on, mean over four carve grid phases
+    84.04 % / 74.4 % correct, against 83.6 % / 72 % at 1.0 (phase 0.065: 82.2 %); 2.0 costs on exact voxels
+    (shifted T pose leg 0.982 -> 0.965)."""
+    runon_axis_bins: int = 3
+    """... the cut's plane lies across the limb's own axis, taken through the centroids of this many bins before
+    the widening (3 of 20: the thigh's top 15 %), not across the chain's direction at the widening, which points
+    where the chain ran on (into the pelvis): a plane across it kept one side of the thigh's top, and the cut
+    leg's curve end lay 15-49 mm off the true hip-knee line on carves (t_pose s2 24 mm, walk s1 49 mm), which
+    moved register's hip estimate (t_pose s2 19.5 -> 32.3 mm) and its junction tube off the thigh."""
+    runon_tube_radii: float = 1.5
+    """... past that plane the chain keeps only its nodes within this many limb radii of that axis (without it
+    a trunk bent forward given back with the leg's cut, bow s1, loses Z's 18-point gain)."""
     runon_min_bin_layers: float = 1.0
     """... a chain is measured only when its bins hold at least this many layers of the limb's own largest
     section (nodes a bin over that section's area): shorter bins are the grid's noise (small or coarse bodies:
@@ -869,15 +881,16 @@ class SegmentParams:
         if not (0 < self.runon_step_fraction <= 0.25 and min(self.runon_slab_half, self.runon_area_ratio,
                                                               self.runon_stay_ratio) > 0
                 and min(self.runon_keep_radii, self.runon_min_bin_layers) >= 0
+                and self.runon_axis_bins >= 1 and self.runon_tube_radii > 0
                 and 0 <= self.runon_min_cover <= self.runon_max_cover <= 1
                 and 0 <= self.runon_thick_fraction <= 1 and 0 < self.runon_min_fraction <= 1
                 and 0 < self.runon_max_fraction <= 1):
             raise EigenbodyError(
                 f"SegmentParams.runon_*: expected runon_step_fraction in (0, 0.25], runon_slab_half, runon_area_ratio, "
-                f"runon_stay_ratio > 0, runon_keep_radii, runon_min_bin_layers >= 0, 0 <= runon_min_cover <= runon_max_cover <= 1, "
+                f"runon_stay_ratio > 0, runon_keep_radii, runon_min_bin_layers >= 0, runon_axis_bins >= 1, runon_tube_radii > 0, 0 <= runon_min_cover <= runon_max_cover <= 1, "
                 f"runon_thick_fraction in [0, 1], runon_min_fraction and runon_max_fraction in (0, 1]; got "
                 f"{self.runon_step_fraction}, {self.runon_slab_half}, {self.runon_area_ratio}, {self.runon_stay_ratio}, "
-                f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
+                f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_axis_bins}, {self.runon_tube_radii}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}"
             )
         if not (0 < self.neck_max_ratio <= 1 and self.neck_widen > 1 and 0 <= self.neck_min_cover <= self.neck_max_cover <= 1

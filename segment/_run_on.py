@@ -34,10 +34,10 @@ its free half.
   there holds both thighs).
 * The chain keeps its nodes up to ``runon_keep_radii`` limb radii past the
   plane where the body widened (a thigh goes on past the crotch towards the
-  hip joint), and within ``TUBE_RADII`` limb radii of the limb's axis, and
+  hip joint), and within ``runon_tube_radii`` limb radii of the limb's axis, and
   gives back the rest (free, for the remainder), with whatever that divides
   from its free end. The plane lies across the limb's own axis (through the
-  centroids of the ``AXIS_BINS`` bins before the widening), not across the
+  centroids of the ``runon_axis_bins`` bins before the widening), not across the
   chain's direction at the widening: that points where the chain ran on, and
   a plane across it keeps one side of the thigh's top higher than the other;
   the skeleton curve's end then bends off the thigh's axis (carves: 15-49 mm
@@ -56,13 +56,6 @@ from scipy.sparse.csgraph import connected_components
 
 from ._chains import grown_type1_chains
 from ._params import SegmentParams
-
-# To become SegmentParams fields (runon_axis_bins, runon_tube_radii); segment/_params.py was another helper's
-# file in session 9. The limb's axis at a cut: through the centroids of this many bins before the widening (3
-# of 20: the thigh's top 15 %) ...
-AXIS_BINS = 3
-# ... and the chain keeps past that plane only its nodes within this many limb radii of that axis.
-TUBE_RADII = 1.5
 
 
 def cross_section_profile(X: np.ndarray, W: sp.csr_matrix, order: np.ndarray, n_bins: int,
@@ -178,14 +171,14 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
         m = order.size
         # the limb goes on past where the body widens (the crotch) towards the hip joint: keep what lies within
         # runon_keep_radii limb radii past the plane where it widened, that plane taken across the limb's own
-        # axis (through the centroids of the AXIS_BINS bins before the widening), and within TUBE_RADII limb
+        # axis (through the centroids of the runon_axis_bins bins before the widening), and within runon_tube_radii limb
         # radii of that axis. The chain's own direction at the widening points where it ran on (into the pelvis,
         # or along a trunk bent forward): a plane across it keeps one side of the thigh's top and the skeleton
         # curve's end bends off the thigh's axis (hip 15-49 mm off the thigh's line); the tube keeps a bent
         # trunk (bow) given back
         p0 = 0.5 * (cents[k_cut] + cents[k_cut - 1])
         radius = float(np.sqrt(own[k_cut - 1] / np.pi))
-        u = cents[k_cut - 1] - cents[max(0, k_cut - 1 - AXIS_BINS)]
+        u = cents[k_cut - 1] - cents[max(0, k_cut - 1 - p.runon_axis_bins)]
         u /= max(np.linalg.norm(u), 1e-12)
         b0 = int(k_cut * m / n_bins)
         past = order[b0:]
@@ -193,7 +186,7 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
         along = r @ u
         perp = np.linalg.norm(r - np.outer(along, u), axis=1)
         kp = (along <= float((p0 - cents[k_cut - 1]) @ u) + p.runon_keep_radii * radius) \
-            & (perp <= TUBE_RADII * radius)
+            & (perp <= p.runon_tube_radii * radius)
         keep = np.concatenate([order[:b0], past[kp]])
         # what the cut divides from the limb goes too: the limb is the piece holding most of the chain's nodes
         # before the cut (not the piece of the chain's first node, which may be a stray node: a_pose s1 and

@@ -2,7 +2,7 @@
 
 Z cuts a chain that ran on into a thicker part. The cut plane is taken across the limb's own axis (the bins
 before the widening), not across the chain's direction at the widening (which points where it ran on), and
-the chain keeps past that plane only its nodes within ``segment._run_on.TUBE_RADII`` radii of the axis: the
+the chain keeps past that plane only its nodes within ``SegmentParams.runon_tube_radii`` radii of the axis: the
 skeleton curve's end then stays on the thigh's axis, which register's hip rules and junction refinement read
 (docs: /work/notes/thigh_doc.md in session 9).
 """
@@ -12,7 +12,7 @@ import pytest
 import scipy.sparse as sp
 
 from segment import SegmentParams, build_graph
-from segment._run_on import TUBE_RADII, cut_run_on_chains
+from segment._run_on import cut_run_on_chains
 
 ON = SegmentParams(runon_cut=True)
 
@@ -69,9 +69,9 @@ def test_a_slanted_run_on_is_cut_across_the_limb_not_across_the_run(direction):
     hi_run = x[kept & (side >= 2) & (np.hypot(x[:, 0], x[:, 1]) <= 3), 2].max()
     hi_away = x[kept & (side <= -2) & (np.hypot(x[:, 0], x[:, 1]) <= 3), 2].max()
     assert abs(hi_run - hi_away) <= 1, (hi_run, hi_away)
-    # nothing the chain keeps lies farther from the tube's axis than TUBE_RADII tube radii (plus a node)
+    # nothing the chain keeps lies farther from the tube's axis than runon_tube_radii tube radii (plus a node)
     r_tube = np.sqrt(np.count_nonzero((before == 0) & (x[:, 2] == 20)) / np.pi)
-    assert np.hypot(x[kept, 0], x[kept, 1]).max() <= TUBE_RADII * r_tube + 1.0
+    assert np.hypot(x[kept, 0], x[kept, 1]).max() <= SegmentParams().runon_tube_radii * r_tube + 1.0
     # what is given back is free, and it is the run-on strip's far part
     given = (before == 0) & ~kept
     assert np.all(np.isnan(site[given])) and np.all(segid[given] == -1)

@@ -31,20 +31,28 @@ def _trunk_holds(seg, lab, part):
 
 
 def test_legs_cut_at_the_crotch_beside_each_other_keep_their_nodes(shapes):
-    # subject 2's T pose, shifted: Z cut both legs (86 nodes each, all leg) where the slab holds both thighs;
-    # the trunk held 173 voxels of each leg (0.88). The cut is undone: both legs are listed, the trunk holds
-    # about half as many leg voxels and is >= 0.90, the legs stay pure
+    # subject 2's T pose, shifted: Z cut both legs where the slab holds both thighs (AB was built for Z's first
+    # cut, across the chain's direction, keeping 1 radius: the trunk then held 173 voxels of each leg, 0.88).
+    # AB undoes both cuts: both legs are listed and get back exactly the chains grown without Z. With Z's cut
+    # across the limb's axis and runon_keep_radii 1.5 the cut legs keep more than AB gives back (850 nodes
+    # against 838 each, trunk 0.938 against 0.930): AB is no longer a gain here, and stays off
     _, _, lab = shapes.synth_body("t_pose", 0.02, 2, OFF)
     on = shapes.segment_body("t_pose", 0.02, 2, CROTCH, OFF)
-    off = shapes.segment_body("t_pose", 0.02, 2, Z_ON, OFF)
+    z = shapes.segment_body("t_pose", 0.02, 2, Z_ON, OFF)
+    no_z = shapes.segment_body("t_pose", 0.02, 2, None, OFF)
     cut = {c for c, _, _ in on.info["runon_cut"]}
     assert len(cut) == 2 and {c for c, _ in on.info["crotch_keep"]} == cut
-    assert "crotch_keep" not in off.info
-    p_on, p_off = _parts(shapes, on, lab), _parts(shapes, off, lab)
-    assert p_off[1][0] < 0.89 and p_on[1][0] >= 0.90, (p_off, p_on)
+    assert "crotch_keep" not in z.info
+    legs = {p: s for s in no_z.segments if (p := int(np.bincount(lab[s.nodes]).argmax())) in (5, 6)}
+    assert sorted(legs) == [5, 6]
+    for leg, s in legs.items():
+        kept = [t for t in on.segments if set(t.nodes.tolist()) == set(s.nodes.tolist())]
+        assert len(kept) == 1, leg
+    p_on, p_z = _parts(shapes, on, lab), _parts(shapes, z, lab)
     for leg in (5, 6):
-        assert p_on[leg][0] >= 0.95
-        assert _trunk_holds(on, lab, leg) < 0.6 * _trunk_holds(off, lab, leg)
+        assert p_on[leg][0] >= 0.95 and p_z[leg][0] >= 0.95
+        assert _trunk_holds(z, lab, leg) <= _trunk_holds(on, lab, leg)
+    assert p_z[1][0] >= p_on[1][0] >= 0.90, (p_z, p_on)
 
 
 def test_a_leg_that_ran_on_into_the_pelvis_stays_cut(shapes):
