@@ -11,6 +11,7 @@ from ._cleanup import clean_masks, clean_occupancy, reprojection_iou, surface_ma
 from ._frame import CarveResult, carve_frame
 from ._grid import VoxelGrid
 from ._params import CarveParams
+from ._phases import grid_phase_bounds, grid_phase_params, grid_phase_shift_m
 from ._plot import render_grid_png
 
 __all__ = [
@@ -27,4 +28,7 @@ __all__ = [
     "reprojection_iou",
     "surface_mask",
     "render_grid_png",
+    "grid_phase_shift_m",
+    "grid_phase_params",
+    "grid_phase_bounds",
 ]

@@ -90,6 +90,25 @@ class CarveParams:
         2.24 px); filling them too (depth 0) puts gap voxels back between
         arm and body (clean sit s3, label accuracy 0.704 -> 0.487, wrong),
         whereas a punched 3 px disc is 3.16 px deep.
+    best_of_phases : int
+        The number of carve grids, each moved by ``1 / best_of_phases`` of a
+        voxel along every axis (phase ``j`` grows the box by
+        ``j * voxel_size_m / best_of_phases`` on every side:
+        :func:`carve.grid_phase_params`), that the pipeline
+        (``eigenbody.pipeline.run_frame``) carves, segments and registers,
+        keeping the one whose best registration has the highest Eq. 1
+        likelihood (``log10_p``). 1 (default): one grid, the classical
+        visual hull. Why: where the grid falls decides how a limb 2-3 voxels
+        across is voxelised, and the segmentation of such a carve changes
+        with it (a chain lost in the trunk, two limbs in one chain), so one
+        grid gives a result that swings with its phase: standard suite at
+        ``margin_m`` 0.05 / 0.055 / 0.06 / 0.065, 85.24 / 83.18 / 84.68 /
+        82.94 % label accuracy, 80 / 73 / 78 / 67 % registrations correct
+        (mean 84.01 % / 74.7 %; 21 of 86 cases move by more than 0.1). With
+        4, every one of those four margins gives 86.02 % / 81.4 % (no case
+        moves: the four margins carve the same four grids). It costs
+        ``best_of_phases`` times the carve, segment and register time of a
+        frame.
     """
 
     voxel_size_m: float = 0.02
@@ -106,6 +125,7 @@ class CarveParams:
     mask_speck_px: int = 5
     mask_pinhole_px: int = 0
     mask_pinhole_depth_px: float = 2.5
+    best_of_phases: int = 1
 
     def __post_init__(self) -> None:
         def bad(name: str, expected: str) -> EigenbodyError:
@@ -134,6 +154,9 @@ class CarveParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise bad(name, "an integer >= 0")
+        phases = self.best_of_phases
+        if isinstance(phases, bool) or not isinstance(phases, int) or phases < 1:
+            raise bad("best_of_phases", "an integer >= 1")
         if self.connectivity not in (1, 2, 3):
             raise bad("connectivity", "1, 2 or 3")
         for name in ("fill_holes", "reprojection_iou"):

@@ -210,6 +210,9 @@ def run_frame(rig: Rig, frame: Frame, config: Config | None = None, model=None) 
     config = default_config() if config is None else config
     if model is None:
         model = load_model(config["pipeline"].model)
+    if config["carve"].best_of_phases > 1:  # several carve grids; the most probable registration wins
+        from ._grid_phases import run_frame_phases
+        return run_frame_phases(rig, frame, config, model)
     timings: dict[str, float] = {}
     sil = dict(frame.silhouettes)
     if config["pipeline"].clean_silhouettes:
