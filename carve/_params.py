@@ -104,11 +104,15 @@ class CarveParams:
         grid gives a result that swings with its phase: standard suite at
         ``margin_m`` 0.05 / 0.055 / 0.06 / 0.065, 85.24 / 83.18 / 84.68 /
         82.94 % label accuracy, 80 / 73 / 78 / 67 % registrations correct
-        (mean 84.01 % / 74.7 %; 21 of 86 cases move by more than 0.1). With
-        4, every one of those four margins gives 86.02 % / 81.4 % (no case
-        moves: the four margins carve the same four grids). It costs
-        ``best_of_phases`` times the carve, segment and register time of a
-        frame.
+        (mean 84.01 % / 74.7 %; 21 of 86 cases move by more than 0.1 of
+        label accuracy). With 4, each of those four margins gives 86.02 % /
+        81.4 %, joint median 26.2 mm (the four margins carve the same four
+        grids); held out (subjects 5-7, nothing tuned on it) 84.76 / 83.48
+        / 84.20 / 84.52 % (mean 84.24 %, 74 % correct) -> 85.96 %, 80 %
+        correct, joint median 26.4 -> 25.7 mm. The likelihood is Eq. 1's
+        own: nothing of the truth is used. It costs ``best_of_phases`` times
+        the carve, segment and register time of a frame, hence off by
+        default.
     """
 
     voxel_size_m: float = 0.02
