@@ -109,7 +109,12 @@ class CarveParams:
         81.4 %, joint median 26.2 mm (the four margins carve the same four
         grids); held out (subjects 5-7, nothing tuned on it) 84.76 / 83.48
         / 84.20 / 84.52 % (mean 84.24 %, 74 % correct) -> 85.96 %, 80 %
-        correct, joint median 26.4 -> 25.7 mm. The likelihood is Eq. 1's
+        correct, joint median 26.4 -> 25.7 mm. Off that quarter-voxel
+        lattice it gains less: over eight phases (margins 0.05 to 0.0675 in
+        steps of 1/8 voxel) one grid averages 83.35 % / 74 %, best of 4 (from
+        0.05 and from 0.0525) 84.98 % / 78 %, and two results 1/8 voxel
+        apart differ by more than 0.1 in 9 cases instead of 15. The
+        likelihood is Eq. 1's
         own: nothing of the truth is used. It costs ``best_of_phases`` times
         the carve, segment and register time of a frame, hence off by
         default.
