@@ -113,7 +113,8 @@ class CarveParams:
         lattice it gains less: over eight phases (margins 0.05 to 0.0675 in
         steps of 1/8 voxel) one grid averages 83.35 % / 74 %, best of 4 (from
         0.05 and from 0.0525) 84.98 % / 78 %, and two results 1/8 voxel
-        apart differ by more than 0.1 in 9 cases instead of 15. The
+        apart differ by more than 0.1 in 9 cases instead of 15; held out
+        over the same eight phases 84.35 % / 74 % -> 86.11 % / 78 %. The
         likelihood is Eq. 1's
         own: nothing of the truth is used. It costs ``best_of_phases`` times
         the carve, segment and register time of a frame, hence off by
