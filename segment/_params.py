@@ -647,6 +647,36 @@ class SegmentParams:
     nothing. Trunk purity at 1 / 2 / 3 passes: walk 0.949 / 0.950 / 0.950, walk s1 0.938 / 0.946 / 0.946, s3
     0.927 / 0.952 / 0.967 (its arm 0.973 / 0.955 / 0.962), run 0.948 / 0.955 / 0.955; 5 passes change only walk
     s3 (0.969) and crouch s1 (arms still growing, 0.95-0.96)."""
+    upper_arm_hanging: bool = True
+    """... also for a chain below ``upper_arm_min_contact`` whose arm hangs beside the trunk rather than pointing
+    into it (the cosine between its fitted axis, towards its attached end, and the direction from that end to
+    the trunk's centroid at most ``upper_arm_hanging_max_cos``), with the tube reaching
+    ``upper_arm_hanging_reach`` past the chain's end, in one pass: a swinging arm whose chain stopped before
+    the upper arm meets the trunk (run, subjects 1-3: the chain holds the forearm, 200-380 of 350-550 arm
+    voxels; contact 0.03), and an A pose's arm chain that stopped short of the shoulder off the aligned
+    lattice (a_pose s1 at (1, 1, 1) cm: 475 of 578). Exact voxels, 2 cm, the hanging chains' claims (one
+    pass, reach 6): run arms 52-92 arm voxels of 63-94 claimed, a_pose s1 shifted 67 of 80; with no gate the
+    raised arms of T, star and reach up, whose axis points into the trunk (cosine 0.45-0.99), took the
+    shoulder (t_pose s2 0 arm voxels of 52, star 0 of 40, t_pose default aligned 4 of 80); the hanging ones
+    measure -0.40-+0.07. ``Segmentation.core`` does not see it: end to end identical (standard suite, four grid
+    phases, 84.0 % / 75 %; held out 84.8 % / 77 %). Only Type 1 chains, and only past the chain's end layer.
+    The 24 open cases (``bench_segment.py --lattices``) passing the six-chain test at
+    trunk 0.87 / 0.90 / 0.93 / 0.95: aligned 21 / 21 / 18 / 15 -> 21 / 21 / 20 / 15; the six other lattices
+    80 / 76 / 66 / 45 -> 80 / 76 / 67 / 48 of 144, no lattice losing a case (a_pose s1 at (1, 1, 1) cm passes:
+    trunk 0.940 -> 0.966, arms 1.000(475) -> 0.977(555)); arms it makes less pure: walk s1 / s3 on three
+    lattices (1.00 -> 0.89-0.96, cases failing on other parts) and of the 56 other synth poses (9 change, each
+    voxel-purer overall) hands_on_hips s3, stand s3, lean s2 (0.93-0.94). Departure AD, docs/segment.md."""
+    upper_arm_hanging_max_cos: float = 0.2
+    """... that cosine's largest value (hanging chains -0.40-+0.07, raised arms pointing into the trunk +0.45
+    and up)."""
+    upper_arm_hanging_reach: float = 6.0
+    """... and that reach past the chain's end (node spacings; as ``upper_arm_reach``)."""
+    upper_arm_hanging_min_length: float = 2.5
+    """... a hanging chain's claim is kept only when it holds at least this length of the arm's tube (claimed
+    nodes over pi R^2, node spacings): the rest of an arm, not a sliver of the shoulder past a chain that had
+    reached its joint. Exact voxels, 2 cm: kept claims 4.0-6.4 (a_pose s1 shifted, run arms), given back 0.4-1.6
+    (the aligned A poses: 7-37 nodes, 0-22 of them arm; a_pose shifted (0.5, 1.3, 0.7) cm: 7 nodes, its arm
+    0.962 -> 0.948 without this gate)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes
@@ -862,6 +892,12 @@ class SegmentParams:
         if not (0 < self.crotch_min_share <= 1 and 0 < self.crotch_shared_bins <= 1):
             raise EigenbodyError(f"SegmentParams.crotch_min_share, crotch_shared_bins: expected in (0, 1], got "
                                  f"{self.crotch_min_share}, {self.crotch_shared_bins}")
+        if not (self.upper_arm_hanging_reach >= 0 and -1 <= self.upper_arm_hanging_max_cos <= 1
+                and self.upper_arm_hanging_min_length >= 0):
+            raise EigenbodyError(f"SegmentParams.upper_arm_hanging_reach, upper_arm_hanging_max_cos, "
+                                 f"upper_arm_hanging_min_length: expected >= 0, in [-1, 1] and >= 0, got "
+                                 f"{self.upper_arm_hanging_reach}, {self.upper_arm_hanging_max_cos}, "
+                                 f"{self.upper_arm_hanging_min_length}")
         if self.residual_tol <= 0:
             raise EigenbodyError(f"SegmentParams.residual_tol: expected > 0, got {self.residual_tol}")
         if not self.own_lobpcg_below_tol >= 0:

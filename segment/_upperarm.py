@@ -35,6 +35,15 @@ treated, and only where the fit is a tube along the chain (the fitted axis
 within ``upper_arm_max_tilt_deg`` of the half's principal axis and within
 ``R`` of its centroid).
 
+A chain below the contact gate is also treated (``upper_arm_hanging``, departure AD) where its arm hangs
+beside the trunk rather than pointing into it (the fitted axis, towards the attached end, makes a cosine of at
+most ``upper_arm_hanging_max_cos`` with the direction from that end to the trunk's centroid): a swinging arm
+whose chain holds the forearm only (run), an A pose's arm chain that stopped short of the shoulder off the
+aligned lattice. Its tube is followed ``upper_arm_hanging_reach`` past the chain's end in one pass, and the
+claim is kept only when it holds ``upper_arm_hanging_min_length`` spacings of the tube (not a sliver of the
+shoulder past a chain that had reached its joint). The raised arms of T, star and reach up point into the
+trunk (cosine 0.45-0.99) and are left alone.
+
 Known weakness: past the chain's end (``upper_arm_reach``) the tube is
 extrapolated, and where the trunk's surface there is shallow (the shoulder's
 top) it takes a few trunk voxels (run, default subject: 8 of 115 claimed).
@@ -121,11 +130,16 @@ def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarra
         Per chain looked at: ``chain``, ``radius`` (``R``, node spacings), ``contact`` (fraction of its
         attached half touching the trunk), ``shift`` / ``tilt_deg`` (the fitted axis against the half's
         principal axis), ``gained`` (trunk nodes it took over all passes; 0 where a gate failed) and ``why``
-        ("" or the gate), as measured in the first pass; ``passes`` lists the nodes gained per pass.
+        ("" or the gate), as measured in the first pass; ``passes`` lists the nodes gained per pass. A chain
+        below the contact gate also has ``ahead_cos`` (``upper_arm_hanging``) and, where it was claimed for,
+        ``hanging`` True.
     """
     out: dict = {}
+    hung: set = set()
     for _ in range(p.upper_arm_passes):
-        got = _claim_once(idx, W, segid, site, types, n_grown, depth, p)
+        got = _claim_once(idx, W, segid, site, types, n_grown, depth, p, frozenset(hung))
+        # a hanging (not pressed) chain's tube is extrapolated once, not again from its new end
+        hung |= {r["chain"] for r in got if r.get("hanging") and r["gained"]}
         for r in got:
             if r["chain"] not in out:
                 out[r["chain"]] = dict(r, passes=[])
@@ -137,7 +151,7 @@ def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarra
     return list(out.values())
 
 
-def _claim_once(idx, W, segid, site, types, n_grown, depth, p):
+def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset()):
     """One pass of :func:`claim_pressed_upper_arms` (the tube refitted on the chains as they are now)."""
     if idx.shape[1] != 3 or not np.any(segid >= n_grown):
         return []
@@ -169,9 +183,17 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p):
         rec = {"chain": int(c), "radius": 0.0, "contact": round(contact, 2), "free_contact": round(free_contact, 2),
                "shift": 0.0, "tilt_deg": 0.0, "gained": 0, "why": ""}
         out.append(rec)
-        if contact < p.upper_arm_min_contact:
-            rec["why"] = "not pressed"
+        reach = p.upper_arm_reach
+        hanging = False
+        if c in skip:
+            rec["why"] = "hanging, claimed"
             continue
+        if contact < p.upper_arm_min_contact:
+            # a Type 2 chain has no free end to follow a tube from
+            if not p.upper_arm_hanging or c >= len(types) or types[c] != 1:
+                rec["why"] = "not pressed"
+                continue
+            hanging = True
         if free_contact > p.upper_arm_max_free_contact:
             rec["why"] = "no free stretch"
             continue
@@ -180,6 +202,19 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p):
             rec["why"] = "too few nodes"
             continue
         rec.update(radius=round(t["R"], 2), shift=round(t["shift"], 2), tilt_deg=round(t["tilt_deg"], 1))
+        if hanging:
+            # not pressed along the chain: its tube is followed past the chain's end only where the arm hangs
+            # beside the trunk (the trunk's centre not ahead of the chain's attached end along its axis), not
+            # where it points into the trunk (T, star, reach up: past the end lies the shoulder)
+            e = X[order[-max(1, m // 10):]].mean(axis=0)
+            v = X[ti].mean(axis=0) - e
+            cos = float(t["axis"] @ v / max(float(np.linalg.norm(v)), 1e-9))
+            rec["ahead_cos"] = round(cos, 2)
+            if cos > p.upper_arm_hanging_max_cos:
+                rec["why"] = "not pressed"
+                continue
+            rec["hanging"] = True
+            reach = p.upper_arm_hanging_reach
         if t["R"] > p.upper_arm_max_radius_fraction * body_r:
             rec["why"] = "thick"
             continue
@@ -191,12 +226,15 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p):
         perp = np.linalg.norm(v - s[:, None] * t["axis"], axis=1)
         ex = depth[ti] - (t["R"] - perp)
         ex = (Wt @ ex + ex) / deg_t
-        ok = ((s >= t["s_lo"]) & (s <= t["s_end"] + p.upper_arm_reach) & (perp < t["R"] + p.upper_arm_margin)
+        # a hanging chain's tube only past its end layer (along the chain it does not touch the trunk)
+        s_lo = t["s_end"] - 1.0 if hanging else t["s_lo"]
+        ok = ((s >= s_lo) & (s <= t["s_end"] + reach) & (perp < t["R"] + p.upper_arm_margin)
               & (ex <= p.upper_arm_tol))
         ok = ok & (segid[ti] == trunk)  # not taken by an earlier chain
         cand = np.zeros(segid.size, bool)
         cand[ti[ok]] = True
         # connected to the chain through claimed nodes; each takes the site value of the node it is reached from
+        site_ti = site[ti].copy() if hanging else None
         reach = segid == c
         front = order
         gained = []
@@ -211,6 +249,12 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p):
             gained.append(nb)
             front = nb
         g = np.concatenate(gained) if gained else np.zeros(0, np.int64)
+        if hanging and g.size < p.upper_arm_hanging_min_length * np.pi * t["R"] ** 2:
+            # less than that length of the arm's tube: a sliver of the shoulder past an arm chain that had
+            # reached its joint, not the rest of an arm; given back (the site values it took restored)
+            site[ti] = site_ti
+            rec["why"] = f"hanging, sliver of {g.size}"
+            continue
         segid[g] = c
         tnodes[g] = False
         rec["gained"] = int(g.size)

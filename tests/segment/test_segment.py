@@ -122,16 +122,18 @@ _OFF_LATTICE_FAILS = {  # the legs that run on are departure Z's (runon_cut, off
     ("walk", None): "leg 5:0.92(1302): runs on past the hip into the trunk (106 trunk voxels)",
     ("run", None): "trunk 1:0.94(3686): holds {'leg5': 53, 'leg6': 102}",
     ("reach_up", None): "leg 5:0.80(1526): runs on past the hip into the trunk (307 trunk voxels)",
-    ("a_pose", 1): "trunk 1:0.94(4912): holds {'head2': 52, 'arm3': 103, 'arm4': 103}",
-    ("walk", 1): "arm 3:0.94(492): 30 trunk voxels (shoulder)",
-    ("run", 1): "trunk 1:0.78(5869): holds {'arm4': 172, 'leg5': 173, 'leg6': 838}",
+    ("walk", 1): "arm 3:0.94(492): 30 trunk voxels (shoulder), all from AA's claim (the chain as grown is "
+                 "1.00(307)), 0-6 spacings past the chain's end, inside its tube",
+    ("run", 1): "trunk 1:0.79(5787): holds {'arm4': 92, 'leg5': 173, 'leg6': 838}: leg 6's thigh stays in the "
+                "trunk (its chain holds 570 of 1408)",
     ("reach_up", 1): "leg 6:0.72(1995): runs on past the hip into the trunk (564 trunk voxels)",
     ("t_pose", 2): "arm 3:0.94(348): 22 trunk voxels (shoulder); arm 4:0.94(348): 22 trunk voxels "
                    "(shoulder); trunk 1:0.93(2740): holds {'leg5': 88, 'leg6': 88}",
     ("run", 2): "leg 5:0.94(975): runs on past the hip into the trunk (59 trunk voxels)",
-    ("walk", 3): "arm 3:0.95(324): 17 trunk voxels (shoulder); trunk 1:0.95(2925): holds {'arm4': 59, "
-                 "'leg5': 32}",
-    ("run", 3): "trunk 1:0.78(3688): holds {'head2': 39, 'arm4': 150, 'leg5': 114, 'leg6': 493}",
+    ("walk", 3): "arm 3:0.95(324): 17 trunk voxels (shoulder), from AA's claim (the chain as grown is 1.00(211)); "
+                 "trunk 1:0.95(2925): holds {'arm4': 59, 'leg5': 32}",
+    ("run", 3): "trunk 1:0.78(3688): holds {'head2': 39, 'arm4': 150, 'leg5': 114, 'leg6': 493}: arm 4's chain is "
+                "Type 2 (200 of 350) and leg 6's thigh stays in the trunk (its chain holds 312 of 805)",
 }
 OFF_LATTICE_CASES = [
     pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OFF_LATTICE_FAILS[(pose, sub)])]
