@@ -664,8 +664,9 @@ class SegmentParams:
     trunk 0.87 / 0.90 / 0.93 / 0.95: aligned 21 / 21 / 18 / 15 -> 21 / 21 / 20 / 15; the six other lattices
     80 / 76 / 66 / 45 -> 80 / 76 / 67 / 48 of 144, no lattice losing a case (a_pose s1 at (1, 1, 1) cm passes:
     trunk 0.940 -> 0.966, arms 1.000(475) -> 0.977(555)); arms it makes less pure: walk s1 / s3 on three
-    lattices (1.00 -> 0.89-0.96, cases failing on other parts) and of the 56 other synth poses (9 change, each
-    voxel-purer overall) hands_on_hips s3, stand s3, lean s2 (0.93-0.94). Departure AD, docs/segment.md."""
+    lattices (1.00 -> 0.89-0.96, cases failing on other parts) and of the 56 other synth poses (7 change, each
+    voxel-purer overall: stand 0.937 -> 0.960, bow s2 0.848 -> 0.873) stand s3 and lean s2 (0.93-0.94).
+    Departure AD, docs/segment.md."""
     upper_arm_hanging_max_cos: float = 0.2
     """... that cosine's largest value (hanging chains -0.40-+0.07, raised arms pointing into the trunk +0.45
     and up)."""
