@@ -273,17 +273,24 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
       reference_voxel_m``, so that the step stays about the same share of a layer. Off by default: on the
       standard suite carved at 1.5 cm it lost 5 registrations and gained 2 (77 % -> 73 % registered).
 
-    At and above the reference nothing is scaled: at 2.5 cm the proportional threshold lost 3 of the 24 open
+    * ``end_trim_factor``, above the reference only: lowered to ``reference_coarse_trim_factor`` (1.0). The end
+      trim drops trailing steps whose error exceeds ``max(end_trim_fraction x threshold, end_trim_factor x
+      median step error)``; on a coarser lattice a step of 0.5 N0 spans more of a limb's layers (2.5 of an
+      arm's 8-voxel layers at 2.5 cm), and 3 x the chain's median step error kept the steps that had entered
+      the shoulder or the pelvis (t_pose s3, reach_up s3 at 2.5 cm: arms 0.94, 0.90 -> 1.00) (the 24 open cases, trunk 0.87: 2.5 cm shifted 8 -> 12, 3 cm 8
+      -> 12, aligned 2.5 cm 14 -> 14).
+
+    Above the reference nothing else is scaled: at 2.5 cm the proportional threshold lost 3 of the 24 open
     cases and the metric tolerances lowered the trunk's mean purity (0.924 -> 0.907), where depth is
-    quantised more coarsely than these tolerances. Both are empirical scalings, the identity at the reference
+    quantised more coarsely than these tolerances. All are empirical, the identity at the reference
     (2 cm, where every default was measured) by construction.
 
     Parameters
     ----------
     p : SegmentParams
     spacing : float
-        Node spacing in the points' units (metres for voxels: a spacing at or above the reference, such
-        as 1 for pixels or a unit grid, is left unscaled).
+        Node spacing in the points' units (metres for voxels: a spacing of 1 or more, as for pixels or a
+        unit grid, is left unscaled).
 
     Returns
     -------
@@ -291,8 +298,12 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
         ``p`` itself when nothing is scaled, else a copy with those fields scaled.
     """
     ref = p.reference_voxel_m
-    if not ref > 0 or not spacing > 0 or spacing >= ref * (1 - 1e-6):
+    if not ref > 0 or not spacing > 0 or abs(spacing - ref) <= 1e-6 * ref:
         return p  # (1e-6: a spacing estimated from points at the reference size is the reference)
+    if spacing > ref:
+        if spacing >= 1.0 or p.reference_coarse_trim_factor >= p.end_trim_factor:
+            return p  # pixels, unit grids (not metres), or the coarse factor off
+        return replace(p, end_trim_factor=p.reference_coarse_trim_factor)
     f = float(spacing) / ref
     step = p.step_fraction * f if p.reference_step_scaling else p.step_fraction
     return replace(p, end_error_threshold=p.end_error_threshold * f, step_fraction=step,
