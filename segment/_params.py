@@ -134,18 +134,20 @@ class SegmentParams:
     10 / 6, the segmentation about twice as slow; on the standard suite carved at 1.5 cm registered 77 % -> 73 %
     (5 registrations lost: arms_at_sides s4, hands_clasped s3, hand_on_knee s1, leg_raised s4, noisy sit s3; 2
     gained: stand s3, leg_raised s1), joint median 24.9 -> 25.1 mm."""
-    reference_coarse_trim_factor: float = 1.0
+    reference_coarse_trim_factor: float = 2.0
     """Above ``reference_voxel_m`` (a coarser lattice), ``end_trim_factor`` is lowered to this
     (``_spline.resolution_params``; at or below the reference nothing changes; set it to ``end_trim_factor`` or
     more for off). The end trim drops the trailing steps whose error exceeds ``max(end_trim_fraction x
     threshold, end_trim_factor x the chain's median step error)``; on a coarse lattice a step (0.5 N0 = 20
     nodes) spans more of a limb's layers (2.5 of an arm's 8-voxel layers at 2.5 cm, 1.6 at 2 cm), and 3 x the
-    median kept the steps that had entered the shoulder or the pelvis (t_pose s3, reach_up s3 at 2.5 cm: arms
-    0.94, 0.90 -> 1.00). At 1.0 the fraction mostly decides there. Exact voxels, the 24 open cases, six-chain test at trunk 0.87 / 0.90 / 0.93 /
-    0.95, 3.0 -> 1.0: aligned 2.5 cm 14 / 13 / 12 / 8 -> 14 / 14 / 13 / 8, 2.5 cm shifted (1, 1, 1) cm 8 / 7 /
-    6 / 4 -> 12 / 10 / 6 / 5, aligned 3 cm 8 / 8 / 6 / 4 -> 12 / 12 / 7 / 4, aligned 2.2 cm 17 / 16 / 14 / 11
-    -> 18 / 16 / 15 / 11 (0.5-1.25 give about the same; 2 cm identical by construction). docs/segment.md,
-    "Resolution"."""
+    median kept the steps that had entered the shoulder or the pelvis (reach_up s3 at 2.5 cm: arms 0.90 ->
+    1.00). Exact voxels, the 24 open cases, six-chain test at trunk 0.87 / 0.90 / 0.93 / 0.95, 3 -> 2: aligned
+    2.5 cm 14 / 13 / 12 / 8 -> 13 / 13 / 12 / 8, 2.5 cm shifted (1, 1, 1) cm 8 / 7 / 6 / 4 -> 11 / 9 / 5 / 4,
+    aligned 3 cm 8 / 8 / 6 / 4 -> 11 / 11 / 9 / 6 (at 1.0: 14 / 14 / 13 / 8, 12 / 10 / 6 / 5, 12 / 12 / 7 /
+    4); 2 cm identical by construction. Standard suite carved at 2.5 cm (one grid phase), mirror-invariant
+    label accuracy / registered / joint median: 81.0 % / 57 % / 39.6 mm -> 81.3 % / 63 % / 40.1 mm (5
+    registrations gained, none lost; at 1.0: 79.8 % / 58 % / 39.1 mm, 27 cases down by > 1 point).
+    docs/segment.md, "Resolution"."""
     end_trim_fraction: float = 0.5
     """After stopping, drop trailing steps whose end error exceeded this fraction of the threshold (junction onset)."""
     end_trim_factor: float = 3.0

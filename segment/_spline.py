@@ -273,12 +273,13 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
       reference_voxel_m``, so that the step stays about the same share of a layer. Off by default: on the
       standard suite carved at 1.5 cm it lost 5 registrations and gained 2 (77 % -> 73 % registered).
 
-    * ``end_trim_factor``, above the reference only: lowered to ``reference_coarse_trim_factor`` (1.0). The end
+    * ``end_trim_factor``, above the reference only: lowered to ``reference_coarse_trim_factor`` (2). The end
       trim drops trailing steps whose error exceeds ``max(end_trim_fraction x threshold, end_trim_factor x
       median step error)``; on a coarser lattice a step of 0.5 N0 spans more of a limb's layers (2.5 of an
       arm's 8-voxel layers at 2.5 cm), and 3 x the chain's median step error kept the steps that had entered
-      the shoulder or the pelvis (t_pose s3, reach_up s3 at 2.5 cm: arms 0.94, 0.90 -> 1.00) (the 24 open cases, trunk 0.87: 2.5 cm shifted 8 -> 12, 3 cm 8
-      -> 12, aligned 2.5 cm 14 -> 14).
+      the shoulder or the pelvis (reach_up s3 at 2.5 cm: arms 0.90 -> 1.00; the 24 open cases at trunk 0.87:
+      2.5 cm shifted 8 -> 11, 3 cm 8 -> 11, aligned 2.5 cm 14 -> 13; standard suite carved at 2.5 cm: 5
+      registrations gained, none lost).
 
     Above the reference nothing else is scaled: at 2.5 cm the proportional threshold lost 3 of the 24 open
     cases and the metric tolerances lowered the trunk's mean purity (0.924 -> 0.907), where depth is
