@@ -116,7 +116,7 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     t0 = time.perf_counter()
     info: dict = {"params": p.as_dict(), "timings_s": timings, "connectivity": conn}
     p = resolution_params(p, spacing)  # thresholds rescaled below the reference node spacing (2 cm)
-    info["resolution_scaled"] = {k: getattr(p, k) for k in ("end_error_threshold", "step_fraction", *EXCESS_FIELDS)}
+    info["resolution_scaled"] = {k: getattr(p, k) for k in ("end_error_threshold", "end_trim_factor", "step_fraction", *EXCESS_FIELDS)}
 
     def fail(msg, **kw):
         close()
