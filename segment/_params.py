@@ -589,6 +589,13 @@ class SegmentParams:
     runon_max_fraction: float = 0.6
     """... the cut is searched in the attached part of the chain, this share of its nodes (a foot's section is
     large at the free end)."""
+    runon_min_free_contact: float = 0.0
+    """... and only when at least this share of the given-back nodes' neighbours outside the chain are free
+    (the remainder that takes them). TBD."""
+    runon_min_rise: float = -1.0
+    """... and a chain is cut only when its limb runs up from its free end to the widening: the z component
+    (+z is up) of the unit vector from the free end's bin centroid to the last bin before the widening is at
+    least this (-1: every chain). TBD."""
     # --- a leg cut back at the crotch beside its partner keeps its nodes (segment/_crotch.py, departure AB) ---
     crotch_keep: bool = False
     """Undo departure Z's cut of a chain whose wide bins past the cut are shared with another grown chain (the
@@ -915,14 +922,15 @@ class SegmentParams:
                 and self.runon_axis_bins >= 1 and self.runon_tube_radii > 0
                 and 0 <= self.runon_min_cover <= self.runon_max_cover <= 1
                 and 0 <= self.runon_thick_fraction <= 1 and 0 < self.runon_min_fraction <= 1
-                and 0 < self.runon_max_fraction <= 1):
+                and 0 < self.runon_max_fraction <= 1 and -1 <= self.runon_min_rise <= 1
+                and 0 <= self.runon_min_free_contact <= 1):
             raise EigenbodyError(
                 f"SegmentParams.runon_*: expected runon_step_fraction in (0, 0.25], runon_slab_half, runon_area_ratio, "
                 f"runon_stay_ratio > 0, runon_keep_radii, runon_min_bin_layers >= 0, runon_axis_bins >= 1, runon_tube_radii > 0, 0 <= runon_min_cover <= runon_max_cover <= 1, "
-                f"runon_thick_fraction in [0, 1], runon_min_fraction and runon_max_fraction in (0, 1]; got "
+                f"runon_thick_fraction in [0, 1], runon_min_fraction and runon_max_fraction in (0, 1], runon_min_rise in [-1, 1], runon_min_free_contact in [0, 1]; got "
                 f"{self.runon_step_fraction}, {self.runon_slab_half}, {self.runon_area_ratio}, {self.runon_stay_ratio}, "
                 f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_axis_bins}, {self.runon_tube_radii}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
-                f"{self.runon_min_fraction}, {self.runon_max_fraction}"
+                f"{self.runon_min_fraction}, {self.runon_max_fraction}, {self.runon_min_rise}, {self.runon_min_free_contact}"
             )
         if not (0 < self.neck_max_ratio <= 1 and self.neck_widen > 1 and 0 <= self.neck_min_cover <= self.neck_max_cover <= 1
                 and self.neck_min_bins >= 1):

@@ -118,7 +118,7 @@ def cross_section_profile(X: np.ndarray, W: sp.csr_matrix, order: np.ndarray, n_
 
 
 def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, types,
-                      n_grown: int, p: SegmentParams) -> list:
+                      n_grown: int, p: SegmentParams, seen: list | None = None) -> list:
     """Give back the part of each grown Type 1 chain that ran on into a thicker part of the body.
 
     Parameters
@@ -135,6 +135,10 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
         Ids below this are grown chains.
     p : SegmentParams
         ``runon_*`` fields.
+    seen : list, optional
+        When given, (chain id, bin cut at, rise, free) is appended for every chain found running on, cut or not
+        (rise: the z component of the limb's unit axis from its free end to the widening, +z up; free: the share
+        of free nodes among the given-back nodes' neighbours outside the chain, NaN where not reached).
 
     Returns
     -------
@@ -168,6 +172,15 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
                 break
         if k_cut is None:
             continue
+        # only a limb along the body's long axis (+z is up, docs/conventions.md; either way: a leg that ran on up
+        # into the pelvis, a head that ran on down into a trunk bowed forward, bow s1 -0.43). A horizontal arm
+        # running into the shoulders (held-out t_pose s7, -0.01) is left alone
+        v = cents[k_cut - 1] - cents[0]
+        rise = float(v[2] / max(np.linalg.norm(v), 1e-12))
+        if abs(rise) < p.runon_min_rise:
+            if seen is not None:
+                seen.append((int(c), int(k_cut), rise, float("nan")))
+            continue
         m = order.size
         # the limb goes on past where the body widens (the crotch) towards the hip joint: keep what lies within
         # runon_keep_radii limb radii past the plane where it widened, that plane taken across the limb's own
@@ -195,6 +208,17 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
         if nc > 1:
             keep = keep[lab == np.bincount(lab[:b0], minlength=nc).argmax()]
         give = np.setdiff1d(order, keep)
+        # the given-back nodes go to the remainder (the trunk): they must border free nodes. Where they border
+        # mostly another grown chain (one that ran on through the trunk itself: the standard suite's reach_up s2
+        # at grid phase 0.065, 153 of 160 neighbours), they become a segment of their own that register joins to
+        # the cut leg, and the other chain is taken for the trunk
+        nb = np.unique(W[give].indices) if give.size else np.zeros(0, np.int64)
+        nb = nb[segid[nb] != c]
+        free = float(np.mean(segid[nb] == -1)) if nb.size else 1.0
+        if seen is not None:
+            seen.append((int(c), int(k_cut), rise, free))
+        if free < p.runon_min_free_contact:
+            continue
         segid[give] = -1
         site[give] = np.nan
         if give.size == 0:

@@ -75,6 +75,44 @@ def test_a_tube_run_on_through_a_thicker_block_is_cut_back_at_the_block():
     assert cut_run_on_chains(idx, _graph(idx), segid, site, [1], 1, ON) == []
 
 
+def test_only_a_limb_along_the_vertical_is_cut():
+    # the same tube run on through the block, laid horizontal (z -> x or y: an arm running into the shoulders,
+    # held-out t_pose s7): cut with runon_min_rise -1, not with 0.25. Upright or upside down (a leg into the
+    # pelvis, a head down into the trunk) it is cut either way
+    gated = SegmentParams(runon_cut=True, runon_min_rise=0.25)
+    for perm in ((2, 1, 0), (0, 2, 1)):
+        idx, segid, site = _tube_into((-5, -4, 41), (5, 4, 60), run_on=True)
+        idx = idx[:, perm]
+        W = _graph(idx)
+        seen = []
+        assert cut_run_on_chains(idx, W, segid.copy(), site.copy(), [1], 1, ON)
+        before = segid.copy()
+        assert cut_run_on_chains(idx, W, segid, site, [1], 1, gated, seen=seen) == []
+        assert np.array_equal(segid, before)
+        assert len(seen) == 1 and abs(seen[0][2]) < 0.01 and np.isnan(seen[0][3]), seen
+    for sign in (1, -1):
+        idx, segid, site = _tube_into((-5, -4, 41), (5, 4, 60), run_on=True)
+        idx = idx * np.array([1, 1, sign])
+        seen = []
+        assert cut_run_on_chains(idx, _graph(idx), segid, site, [1], 1, gated, seen=seen)
+        assert abs(seen[0][2] - sign) < 0.01 and seen[0][3] == 1.0, seen
+
+
+def test_a_cut_whose_given_back_nodes_border_another_chain_is_not_made():
+    # the block is another grown chain's (one that ran on through the trunk): what the tube's chain would give
+    # back borders that chain, not free nodes, and would be left a segment of its own (standard reach_up s2)
+    idx, segid, site = _tube_into((-5, -4, 41), (5, 4, 60), run_on=True)
+    segid[(segid == -1)] = 1
+    site[segid == 1] = idx[segid == 1, 2]
+    W = _graph(idx)
+    seen = []
+    assert cut_run_on_chains(idx, W, segid.copy(), site.copy(), [1, 1], 1, ON)
+    before = segid.copy()
+    assert cut_run_on_chains(idx, W, segid, site, [1, 1], 1, SegmentParams(runon_cut=True, runon_min_free_contact=0.5),
+                             seen=seen) == []
+    assert np.array_equal(segid, before) and seen[0][3] == 0.0, seen
+
+
 def test_a_tube_lying_beside_a_block_is_not_cut():
     # an arm pressed against the trunk: the block lies along the tube's side (x 4-20), the chain is the tube;
     # the slabs there are large but the chain holds a few per cent of them
@@ -155,3 +193,7 @@ def test_two_d_input_is_left_alone_and_bad_parameters_are_refused(shapes):
         SegmentParams(runon_area_ratio=0.0)
     with pytest.raises(EigenbodyError, match="runon_"):
         SegmentParams(runon_min_cover=1.5)
+    with pytest.raises(EigenbodyError, match="runon_min_rise"):
+        SegmentParams(runon_min_rise=1.5)
+    with pytest.raises(EigenbodyError, match="runon_min_free_contact"):
+        SegmentParams(runon_min_free_contact=-0.1)
