@@ -589,13 +589,22 @@ class SegmentParams:
     runon_max_fraction: float = 0.6
     """... the cut is searched in the attached part of the chain, this share of its nodes (a foot's section is
     large at the free end)."""
-    runon_min_free_contact: float = 0.0
+    runon_min_free_contact: float = 0.5
     """... and only when at least this share of the given-back nodes' neighbours outside the chain are free
-    (the remainder that takes them). TBD."""
-    runon_min_rise: float = -1.0
-    """... and a chain is cut only when its limb runs up from its free end to the widening: the z component
-    (+z is up) of the unit vector from the free end's bin centroid to the last bin before the widening is at
-    least this (-1: every chain). TBD."""
+    (the remainder that takes them). Where they border another grown chain that ran on through the trunk
+    itself (standard suite, reach_up s2 at carve grid phase 0.065: 0.0), the given-back nodes became a 263-node
+    segment of their own that register joined to the cut leg, and the other chain was taken for the trunk
+    (0.863 correct -> 0.741 wrong); every other cut of the standard and held-out suites has 1.0, but a_pose s1
+    at phase 0.065 (0.0, 35 nodes; 0.954 -> 0.950)."""
+    runon_min_rise: float = 0.25
+    """... and only when the limb lies along the body's vertical: the z component (+z is up,
+    docs/conventions.md) of the unit vector from the free end's bin centroid to the last bin before the
+    widening is at least this in magnitude (either sign: a leg run on up into the pelvis +0.39 (kneel s3) to +1.0, a head run
+    on down into a trunk bowed forward, bow s1 -0.43, walk s1 -1.0). Horizontal arms running into the shoulders
+    are left alone (held-out t_pose s7 -0.01/-0.02/-0.01: 0.706 wrong -> 0.771 correct; hands_clasped s1
+    -0.10/-0.14). Standard suite, both gates, Z on against Z off, mean over four carve grid phases 84.09 / 74.7
+    against 84.01 / 74.7 (without the gates 84.04 / 74.4); held out 84.75 / 76.7 against 84.76 / 76.7 (without
+    84.62 / 75.0)."""
     # --- a leg cut back at the crotch beside its partner keeps its nodes (segment/_crotch.py, departure AB) ---
     crotch_keep: bool = False
     """Undo departure Z's cut of a chain whose wide bins past the cut are shared with another grown chain (the

@@ -9,6 +9,7 @@ from segment import SegmentParams, build_graph, segment_nodes
 from segment._run_on import cross_section_profile, cut_run_on_chains
 
 ON = SegmentParams(runon_cut=True)
+UNGATED = SegmentParams(runon_cut=True, runon_min_rise=0.0, runon_min_free_contact=0.0)
 
 
 def _graph(idx):
@@ -77,7 +78,7 @@ def test_a_tube_run_on_through_a_thicker_block_is_cut_back_at_the_block():
 
 def test_only_a_limb_along_the_vertical_is_cut():
     # the same tube run on through the block, laid horizontal (z -> x or y: an arm running into the shoulders,
-    # held-out t_pose s7): cut with runon_min_rise -1, not with 0.25. Upright or upside down (a leg into the
+    # held-out t_pose s7): cut without the gates, not with runon_min_rise 0.25. Upright or upside down (a leg into the
     # pelvis, a head down into the trunk) it is cut either way
     gated = SegmentParams(runon_cut=True, runon_min_rise=0.25)
     for perm in ((2, 1, 0), (0, 2, 1)):
@@ -85,7 +86,7 @@ def test_only_a_limb_along_the_vertical_is_cut():
         idx = idx[:, perm]
         W = _graph(idx)
         seen = []
-        assert cut_run_on_chains(idx, W, segid.copy(), site.copy(), [1], 1, ON)
+        assert cut_run_on_chains(idx, W, segid.copy(), site.copy(), [1], 1, UNGATED)
         before = segid.copy()
         assert cut_run_on_chains(idx, W, segid, site, [1], 1, gated, seen=seen) == []
         assert np.array_equal(segid, before)
@@ -106,7 +107,7 @@ def test_a_cut_whose_given_back_nodes_border_another_chain_is_not_made():
     site[segid == 1] = idx[segid == 1, 2]
     W = _graph(idx)
     seen = []
-    assert cut_run_on_chains(idx, W, segid.copy(), site.copy(), [1, 1], 1, ON)
+    assert cut_run_on_chains(idx, W, segid.copy(), site.copy(), [1, 1], 1, UNGATED)
     before = segid.copy()
     assert cut_run_on_chains(idx, W, segid, site, [1, 1], 1, SegmentParams(runon_cut=True, runon_min_free_contact=0.5),
                              seen=seen) == []
