@@ -45,7 +45,11 @@ its free half.
 
 A chain whose bins hold fewer than ``runon_min_bin_layers`` layers of its own
 largest section is left alone (a small or coarse body's short chain: the
-profile would be the grid's noise).
+profile would be the grid's noise). So is a chain that does not lie along the
+body's vertical (+z up, either sign: legs and heads run on, a horizontal arm
+running into the shoulders is not cut; ``runon_min_rise``), and a cut whose
+given-back nodes border another grown chain rather than free nodes (they
+would be left a segment of their own; ``runon_min_free_contact``).
 """
 
 from __future__ import annotations
