@@ -543,7 +543,7 @@ class SegmentParams:
     """... nodes within this many ``rt`` of the axis are the tube (M's ``extend_tube_factor`` is 1.2: run
     s1's thigh then gives 435 of 826 voxels, at 1.5 641)."""
     # --- run-on cut (``segment/_run_on.py``) -------------------------------------
-    runon_cut: bool = False
+    runon_cut: bool = True
     """Cut back a grown Type 1 chain where it ran on into a thicker part: off a lattice aligned with the body
     a leg's eigen-curve runs on smoothly past the crotch up the pelvis (T pose, default subject, body shifted
     1 cm: leg 0.59(2070)). Per equal-count bin of the chain (``runon_step_fraction``), the body's cross-section
@@ -559,7 +559,14 @@ class SegmentParams:
     at the standard suite's three other carve grid phases (``carve.margin_m`` 0.055 / 0.06 / 0.065, with X and
     AA on) it costs 0.42 / 0.03 / 0.75 points of label accuracy and 2 / 0 / 1 registrations (mean over the four
     phases 84.01 -> 83.72 %, 74.7 -> 73.8 % correct; mean joint median 28.2 -> 27.9 mm), and on the held-out suite
-    84.77 / 77 -> 84.50 / 75 (t_pose s7 no longer correct): end to end it is not a gain yet."""
+    84.77 / 77 -> 84.50 / 75 (t_pose s7 no longer correct): off at 4236aca. **On again in session 9**, with the
+    cut across the limb's axis (``runon_axis_bins``, ``runon_tube_radii``, ``runon_keep_radii`` 1.5), the kept
+    piece the chain's majority, and the two gates (``runon_min_rise``: only chains along the vertical;
+    ``runon_min_free_contact``: the given-back nodes border free nodes): Z off -> on, standard suite at the four
+    grid phases 85.24 / 83.18 / 84.68 / 82.94 -> 85.42 / 83.26 / 84.74 / 82.92 % (mean 84.01 -> 84.09 %,
+    registrations 74.7 -> 74.7 %), held out 84.76 / 76.7 -> 84.75 / 76.7 (a tie: a_pose s7 0.916 -> 0.891, still
+    correct, against leg_raised s5 and others up); on exact voxels the six lattices off the aligned one pass 90 ->
+    101 of 144 at trunk 0.87 (aligned 21 / 21 / 20 / 15 -> 21 / 21 / 19 / 15): on."""
     runon_step_fraction: float = 0.05
     """... bins of this fraction of the chain's nodes."""
     runon_slab_half: float = 1.0

@@ -10,8 +10,8 @@ from segment import SegmentParams, build_graph
 from segment._neck import cut_necks
 
 OFF = (0.01, 0.01, 0.01)  # the body shifted 1 cm on the 2 cm lattice: the development lattice of both rules
-# AB undoes Z's cuts: both off by default (Z costs end to end at other carve grid phases, AB does worse on
-# held-out lattices; docs/segment.md, departures Z and AB); measured here with Z on
+# AB undoes Z's cuts: Z on by default since session 9, AB off (it does worse on held-out lattices and, since
+# Z's cut across the limb's axis, where it was built; docs/segment.md, departures Z and AB)
 Z_ON = SegmentParams(runon_cut=True)
 CROTCH = SegmentParams(runon_cut=True, crotch_keep=True)
 
@@ -39,7 +39,7 @@ def test_legs_cut_at_the_crotch_beside_each_other_keep_their_nodes(shapes):
     _, _, lab = shapes.synth_body("t_pose", 0.02, 2, OFF)
     on = shapes.segment_body("t_pose", 0.02, 2, CROTCH, OFF)
     z = shapes.segment_body("t_pose", 0.02, 2, Z_ON, OFF)
-    no_z = shapes.segment_body("t_pose", 0.02, 2, None, OFF)
+    no_z = shapes.segment_body("t_pose", 0.02, 2, SegmentParams(runon_cut=False), OFF)
     cut = {c for c, _, _ in on.info["runon_cut"]}
     assert len(cut) == 2 and {c for c, _ in on.info["crotch_keep"]} == cut
     assert "crotch_keep" not in z.info

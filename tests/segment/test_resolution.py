@@ -69,9 +69,10 @@ def test_open_pose_at_other_voxel_sizes_gives_six_pure_chains(shapes, voxel_size
 
 def test_before_the_scaling_the_fixed_case_failed(shapes):
     # t_pose of the default subject at 1.44 cm with the thresholds as written (measured at 2 cm): the left leg
-    # runs on up the pelvis (5:0.83(3866), 630 trunk voxels); scaled, every limb is 1.00 pure
+    # runs on up the pelvis (5:0.83(3866), 630 trunk voxels; measured with departure Z off, which would cut
+    # that leg back too); scaled, every limb is 1.00 pure
     idx, pts, lab = shapes.synth_body("t_pose", 0.0144, None)
-    off = _table(segment_nodes(idx, pts, SegmentParams(reference_voxel_m=0.0)), lab)
+    off = _table(segment_nodes(idx, pts, SegmentParams(reference_voxel_m=0.0, runon_cut=False)), lab)
     assert min(t[1] for t in off if t[0] in (5, 6)) < 0.9, off
     on = shapes.segment_body("t_pose", 0.0144, None)
     scaled = on.info["resolution_scaled"]

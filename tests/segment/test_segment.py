@@ -115,25 +115,26 @@ def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
 # eigenpairs exactly degenerate, which no capture is; every default was measured there (docs/segment.md, "Off the
 # aligned lattice"). Cases that do not hold yet, with their figures (label:purity(size)) at this offset:
 OFF_LATTICE_M = (0.01, 0.01, 0.01)
-_OFF_LATTICE_FAILS = {  # the legs that run on are departure Z's (runon_cut, off by default: docs/segment.md)
-    ("t_pose", None): "7 chains (labels [1, 1, 2, 3, 4, 5, 6]); leg 6:0.59(2070): runs on past the hip into "
-                      "the trunk (851 trunk voxels); leg 5:0.80(1526): runs on past the hip into the trunk "
-                      "(307 trunk voxels)",
-    ("walk", None): "leg 5:0.92(1302): runs on past the hip into the trunk (106 trunk voxels)",
-    ("run", None): "trunk 1:0.94(3686): holds {'leg5': 53, 'leg6': 102}",
-    ("reach_up", None): "leg 5:0.80(1526): runs on past the hip into the trunk (307 trunk voxels)",
+_OFF_LATTICE_FAILS = {  # departure Z (runon_cut, on since session 9) cuts back the legs that ran on; docs/segment.md
+    ("run", None): "trunk 1:0.945(3686): holds {'leg5': 53, 'leg6': 102, 'head2': 33}",
     ("walk", 1): "arm 3:0.94(492): 30 trunk voxels (shoulder), all from AA's claim (the chain as grown is "
                  "1.00(307)), 0-6 spacings past the chain's end, inside its tube",
     ("run", 1): "trunk 1:0.79(5787): holds {'arm4': 92, 'leg5': 173, 'leg6': 838}: leg 6's thigh stays in the "
                 "trunk (its chain holds 570 of 1408)",
-    ("reach_up", 1): "leg 6:0.72(1995): runs on past the hip into the trunk (564 trunk voxels)",
+    ("reach_up", 1): "leg 6:0.88(1635): 204 trunk voxels (Z cut it back by 347 nodes, still past the hip); "
+                     "trunk 1:0.93(4778): holds {'arm3': 124, 'arm4': 124}",
     ("t_pose", 2): "arm 3:0.94(348): 22 trunk voxels (shoulder); arm 4:0.94(348): 22 trunk voxels "
-                   "(shoulder); trunk 1:0.93(2740): holds {'leg5': 88, 'leg6': 88}",
-    ("run", 2): "leg 5:0.94(975): runs on past the hip into the trunk (59 trunk voxels)",
+                   "(shoulder); trunk 1:0.94(2716): holds {'leg5': 76, 'leg6': 76}",
+    ("run", 2): "trunk 1:0.92(2789): holds {'leg5': 89, 'leg6': 99}: Z cut leg 5 back (130 nodes) and the "
+                "thighs' tops stay in the trunk",
     ("walk", 3): "arm 3:0.95(324): 17 trunk voxels (shoulder), from AA's claim (the chain as grown is 1.00(211)); "
                  "trunk 1:0.95(2925): holds {'arm4': 59, 'leg5': 32}",
     ("run", 3): "trunk 1:0.78(3688): holds {'head2': 39, 'arm4': 150, 'leg5': 114, 'leg6': 493}: arm 4's chain is "
                 "Type 2 (200 of 350) and leg 6's thigh stays in the trunk (its chain holds 312 of 805)",
+    ("a_pose", 2): "trunk 1:0.946(2712): holds {'leg5': 58, 'leg6': 58, 'head2': 30}: Z cuts both legs at the "
+                   "crotch (91 nodes each) and the thighs' tops stay in the trunk (0.95 with Z off)",
+    ("reach_up", 2): "trunk 1:0.945(2714): holds {'leg5': 52, 'leg6': 52}: Z cuts both legs at the crotch (93 "
+                     "nodes each) and the thighs' tops stay in the trunk (0.95 with Z off)",
 }
 OFF_LATTICE_CASES = [
     pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OFF_LATTICE_FAILS[(pose, sub)])]
