@@ -134,7 +134,7 @@ class SegmentParams:
     10 / 6, the segmentation about twice as slow; on the standard suite carved at 1.5 cm registered 77 % -> 73 %
     (5 registrations lost: arms_at_sides s4, hands_clasped s3, hand_on_knee s1, leg_raised s4, noisy sit s3; 2
     gained: stand s3, leg_raised s1), joint median 24.9 -> 25.1 mm."""
-    reference_coarse_trim_factor: float = 2.0
+    reference_coarse_trim_factor: float = 3.0
     """Above ``reference_voxel_m`` (a coarser lattice), ``end_trim_factor`` is lowered to this
     (``_spline.resolution_params``; at or below the reference nothing changes; set it to ``end_trim_factor`` or
     more for off). The end trim drops the trailing steps whose error exceeds ``max(end_trim_fraction x
@@ -147,7 +147,10 @@ class SegmentParams:
     4); 2 cm identical by construction. Standard suite carved at 2.5 cm (one grid phase), mirror-invariant
     label accuracy / registered / joint median: 81.0 % / 57 % / 39.6 mm -> 81.3 % / 63 % / 40.1 mm (5
     registrations gained, none lost; at 1.0: 79.8 % / 58 % / 39.1 mm, 27 cases down by > 1 point).
-    docs/segment.md, "Resolution"."""
+    **Off by default (3.0 = end_trim_factor)**: the rule keys on the voxel size in metres, not on the body's size
+    in voxels, and on the real ETH David capture (a statue 4.3 units tall, carved at 0.03 units: a finer lattice
+    relative to the body than 2 cm is for a person) 2 loses the raised left arm (registered as the hanging one;
+    P 0.84 -> 0.69). docs/segment.md, "Above 2 cm: the end trim"."""
     end_trim_fraction: float = 0.5
     """After stopping, drop trailing steps whose end error exceeded this fraction of the threshold (junction onset)."""
     end_trim_factor: float = 3.0

@@ -6,9 +6,9 @@ the cases below failed before ``reference_voxel_m`` (below 2 cm the stop thresho
 spacing, O's and S's depth tolerances in metres): a leg ran on up the pelvis (t_pose, walk of subject 3) or the
 trunk kept a leg (star of subject 2). The shifted cases need ``reference_step_scaling`` too (off by default: the
 step in proportion to the node spacing), without which both legs stop short (subject 1) or one runs on. The
-strict xfails hold their figures (label:purity(size)). Above 2 cm (2.5 and 3 cm) ``reference_coarse_trim_factor`` lowers
-the end trim's bar from 3 to 2 x the chain's median step error: before it, an arm's or a leg's last steps into the
-shoulder or the pelvis were kept (the cases below marked "before").
+strict xfails hold their figures (label:purity(size)). Above 2 cm (2.5 and 3 cm) ``reference_coarse_trim_factor`` 2
+(off by default, so set here) lowers the end trim's bar from 3 to 2 x the chain's median step error: before it, an
+arm's or a leg's last steps into the shoulder or the pelvis were kept (the cases below marked "before").
 """
 
 from dataclasses import replace
@@ -24,6 +24,12 @@ TRUNK_FLOOR = 0.87
 SHIFT = (0.01, 0.01, 0.01)
 ALIGNED = (0.0, 0.0, 0.0)
 STEP = SegmentParams(reference_step_scaling=True)  # the shifted cases (below)
+COARSE_TRIM = 2.0  # reference_coarse_trim_factor for the cases above 2 cm (off by default: see its docstring)
+
+
+def _params(voxel_size_m, position_m):
+    p = STEP if position_m == SHIFT else SegmentParams()
+    return replace(p, reference_coarse_trim_factor=COARSE_TRIM) if voxel_size_m > 0.02 else p
 
 _FAILS = {
     (0.0144, "walk", 2, ALIGNED): "trunk 1:0.76(9066): the right leg's chain stops at the knee, 6:1.00(1086), its "
@@ -58,7 +64,7 @@ def _table(seg, lab):
 
 @pytest.mark.parametrize(("voxel_size_m", "pose", "subject", "position_m"), PARAMS)
 def test_open_pose_at_other_voxel_sizes_gives_six_pure_chains(shapes, voxel_size_m, pose, subject, position_m):
-    seg = shapes.segment_body(pose, voxel_size_m, subject, STEP if position_m == SHIFT else None, position_m)
+    seg = shapes.segment_body(pose, voxel_size_m, subject, _params(voxel_size_m, position_m), position_m)
     _, _, lab = shapes.synth_body(pose, voxel_size_m, subject, position_m)
     assert seg.ok, seg.message
     table = _table(seg, lab)
@@ -86,8 +92,10 @@ def test_resolution_params_scale_below_the_reference_only():
     assert resolution_params(p, 0.02) is p
     assert resolution_params(p, 0.02 * (1 - 1e-9)) is p  # a spacing estimated from points at 2 cm
     assert resolution_params(p, 1.0) is p  # pixels, unit grids
-    coarse = resolution_params(p, 0.025)  # coarser: only the end trim's factor is lowered
-    assert coarse == replace(p, end_trim_factor=p.reference_coarse_trim_factor) and p.reference_coarse_trim_factor < p.end_trim_factor
+    assert resolution_params(p, 0.025) == p  # coarser: the end trim's factor is lowered only when asked (off)
+    c = replace(p, reference_coarse_trim_factor=COARSE_TRIM)
+    coarse = resolution_params(c, 0.025)  # coarser: only the end trim's factor is lowered
+    assert coarse == replace(c, end_trim_factor=COARSE_TRIM) and COARSE_TRIM < p.end_trim_factor
     assert resolution_params(replace(p, reference_coarse_trim_factor=p.end_trim_factor), 0.03).end_trim_factor == p.end_trim_factor
     half = resolution_params(p, 0.01)
     assert half.end_error_threshold == pytest.approx(0.5 * p.end_error_threshold)
@@ -114,5 +122,5 @@ def test_before_the_coarse_end_trim_the_fixed_case_failed(shapes):
     idx, pts, lab = shapes.synth_body("reach_up", 0.025, 3)
     off = _table(segment_nodes(idx, pts, SegmentParams(reference_coarse_trim_factor=3.0)), lab)
     assert min(t[1] for t in off if t[0] in (3, 4)) < 0.95, off
-    on = _table(shapes.segment_body("reach_up", 0.025, 3), lab)
+    on = _table(shapes.segment_body("reach_up", 0.025, 3, SegmentParams(reference_coarse_trim_factor=COARSE_TRIM)), lab)
     assert min(t[1] for t in on if t[0] in (3, 4)) >= 0.95, on
