@@ -14,7 +14,7 @@ LIMBS = (2, 3, 4, 5, 6)  # head, arms, legs (capture.PART_IDS)
 # asserts the issue's 0.95 for the trunk, except where the trunk still holds the upper arms (below).
 TRUNK_PURITY = 0.95
 TRUNK_PURITY_FLOOR = 0.89  # the cases of _TRUNK_SHORT, and the other tests' bodies with a hanging arm
-# Open cases whose trunk is pure to 0.89 but not 0.95 (measured at the defaults: O, S, X, AA and AC on, Z off): the
+# Open cases whose trunk is pure to 0.89 but not 0.95 (measured with O, S, X, AA and AC on, Z off; they hold with Z on): the
 # swinging arms of walk and run hang against the trunk; AA (upper_arm_claim) gives back most of the upper arm
 # lying in it (run and walk s3 reach 0.95 since), and what the trunk keeps is mostly the legs' tops (walk: 105 + 36
 # leg voxels) and 13-41 voxels an arm along the seam; reach up, subject 1: the truth's shoulder boundary lies 2.5
