@@ -273,7 +273,9 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
       reference_voxel_m``, so that the step stays about the same share of a layer. Off by default: on the
       standard suite carved at 1.5 cm it lost 5 registrations and gained 2 (77 % -> 73 % registered).
 
-    * ``end_trim_factor``, above the reference only: lowered to ``reference_coarse_trim_factor`` (2). The end
+    * ``end_trim_factor``, above the reference only, and only when ``reference_coarse_trim_factor`` is set
+      below it (off by default: it keys on metres, and a real capture in other units lost an arm; 2 measured
+      on synth bodies in metres): lowered to ``reference_coarse_trim_factor``. The end
       trim drops trailing steps whose error exceeds ``max(end_trim_fraction x threshold, end_trim_factor x
       median step error)``; on a coarser lattice a step of 0.5 N0 spans more of a limb's layers (2.5 of an
       arm's 8-voxel layers at 2.5 cm), and 3 x the chain's median step error kept the steps that had entered
