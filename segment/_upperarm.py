@@ -183,7 +183,7 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset())
         rec = {"chain": int(c), "radius": 0.0, "contact": round(contact, 2), "free_contact": round(free_contact, 2),
                "shift": 0.0, "tilt_deg": 0.0, "gained": 0, "why": ""}
         out.append(rec)
-        reach = p.upper_arm_reach
+        ahead = p.upper_arm_reach  # how far past the chain's end the tube is followed (node spacings)
         hanging = False
         if c in skip:
             rec["why"] = "hanging, claimed"
@@ -214,7 +214,7 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset())
                 rec["why"] = "not pressed"
                 continue
             rec["hanging"] = True
-            reach = p.upper_arm_hanging_reach
+            ahead = p.upper_arm_hanging_reach
         if t["R"] > p.upper_arm_max_radius_fraction * body_r:
             rec["why"] = "thick"
             continue
@@ -228,7 +228,7 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset())
         ex = (Wt @ ex + ex) / deg_t
         # a hanging chain's tube only past its end layer (along the chain it does not touch the trunk)
         s_lo = t["s_end"] - 1.0 if hanging else t["s_lo"]
-        ok = ((s >= s_lo) & (s <= t["s_end"] + reach) & (perp < t["R"] + p.upper_arm_margin)
+        ok = ((s >= s_lo) & (s <= t["s_end"] + ahead) & (perp < t["R"] + p.upper_arm_margin)
               & (ex <= p.upper_arm_tol))
         ok = ok & (segid[ti] == trunk)  # not taken by an earlier chain
         cand = np.zeros(segid.size, bool)
