@@ -754,6 +754,14 @@ class SegmentParams:
     reached its joint. Exact voxels, 2 cm: kept claims 4.0-6.4 (a_pose s1 shifted, run arms), given back 0.4-1.6
     (the aligned A poses: 7-37 nodes, 0-22 of them arm; a_pose shifted (0.5, 1.3, 0.7) cm: 7 nodes, its arm
     0.962 -> 0.948 without this gate)."""
+    upper_arm_refit: bool = False
+    """After AA's passes, the tube of each pressed chain that gained is fitted once more on the grown chain and
+    what the passes claimed outside it (or cut off from the chain as grown by what it gives back) goes back to
+    the trunk: the first pass's axis, fitted on the pressed half's free surface alone, can be tilted 11 deg off
+    the arm (walk s1 and s3 at (1, 1, 1) cm: the shoulder joint 3.8 / 2.9 spacings from it, 1.0 / 0.7 from the
+    axis refitted on the grown chain), and what that first tube took past the chain's end or along the seam
+    (30 / 14 trunk voxels) was kept by the later, better passes. Off by default (figures: docs/segment.md,
+    AA)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes

@@ -136,6 +136,7 @@ def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarra
     """
     out: dict = {}
     hung: set = set()
+    segid0, site0 = segid.copy(), site.copy()
     for _ in range(p.upper_arm_passes):
         got = _claim_once(idx, W, segid, site, types, n_grown, depth, p, frozenset(hung))
         # a hanging (not pressed) chain's tube is extrapolated once, not again from its new end
@@ -148,7 +149,64 @@ def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarra
             break
     for r in out.values():
         r["gained"] = int(sum(r["passes"]))
+    if p.upper_arm_refit and idx.shape[1] == 3:
+        for r in out.values():
+            if r["gained"] and r["chain"] not in hung:
+                r["refit_given_back"] = _refit_give_back(idx, W, segid, site, n_grown, depth, p, r["chain"],
+                                                         segid0 == r["chain"], site0)
+                r["gained"] -= r["refit_given_back"]
     return list(out.values())
+
+
+def _refit_give_back(idx, W, segid, site, n_grown, depth, p, c, base, site0) -> int:
+    """Refit chain ``c``'s tube on the chain as grown by the passes; give back what they claimed outside it.
+
+    ``base`` (n,) bool: the chain's nodes before the passes; ``site0``: the site values before the passes.
+    A claimed node stays with the chain when it passes the claim's tests against the refitted tube (within the
+    tube's radius plus ``upper_arm_margin``, along the attached half up to ``upper_arm_reach`` past the grown
+    chain's end, depth excess at most ``upper_arm_tol``) and is connected to the chain as it was before the
+    passes through such nodes. Returns the number of nodes given back (0 where the refit is not a tube)."""
+    nseg = int(segid.max()) + 1
+    sizes = np.bincount(segid[segid >= 0], minlength=nseg)
+    trunk = n_grown + int(np.argmax(sizes[n_grown:]))
+    claimed = (segid == c) & ~base
+    if not claimed.any():
+        return 0
+    X = idx.astype(np.float64)
+    tnodes = segid == trunk
+    nodes = np.flatnonzero(segid == c)
+    order = nodes[np.argsort(site[nodes], kind="stable")]
+    touch = np.asarray(W[order] @ tnodes.astype(np.float64)).ravel() > 0
+    q = max(1, order.size // 10)
+    if touch[:q].sum() > touch[-q:].sum():
+        order, touch = order[::-1], touch[::-1]
+    t = _arm_tube(X, depth, order, touch)
+    if t is None or t["tilt_deg"] > p.upper_arm_max_tilt_deg or t["shift"] > t["R"]:
+        return 0
+    pool = np.flatnonzero(tnodes | claimed)
+    Wp = W[pool][:, pool].tocsr()
+    deg = np.asarray(Wp.sum(axis=1)).ravel() + 1.0
+    v = X[pool] - t["point"]
+    s = v @ t["axis"]
+    perp = np.linalg.norm(v - s[:, None] * t["axis"], axis=1)
+    ex = depth[pool] - (t["R"] - perp)
+    ex = (Wp @ ex + ex) / deg
+    ok = ((s >= t["s_lo"]) & (s <= t["s_end"] + p.upper_arm_reach) & (perp < t["R"] + p.upper_arm_margin)
+          & (ex <= p.upper_arm_tol))
+    keep = np.zeros(segid.size, bool)
+    keep[pool[ok]] = True
+    keep &= claimed
+    reach = base & (segid == c)
+    front = np.flatnonzero(reach)
+    while front.size:
+        nb = np.unique(W[front].tocoo().col)
+        nb = nb[keep[nb] & ~reach[nb]]
+        reach[nb] = True
+        front = nb
+    back = np.flatnonzero(claimed & ~reach)
+    segid[back] = trunk
+    site[back] = site0[back]
+    return int(back.size)
 
 
 def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset()):
