@@ -754,14 +754,19 @@ class SegmentParams:
     reached its joint. Exact voxels, 2 cm: kept claims 4.0-6.4 (a_pose s1 shifted, run arms), given back 0.4-1.6
     (the aligned A poses: 7-37 nodes, 0-22 of them arm; a_pose shifted (0.5, 1.3, 0.7) cm: 7 nodes, its arm
     0.962 -> 0.948 without this gate)."""
-    upper_arm_refit: bool = False
-    """After AA's passes, the tube of each pressed chain that gained is fitted once more on the grown chain and
-    what the passes claimed outside it (or cut off from the chain as grown by what it gives back) goes back to
-    the trunk: the first pass's axis, fitted on the pressed half's free surface alone, can be tilted 11 deg off
-    the arm (walk s1 and s3 at (1, 1, 1) cm: the shoulder joint 3.8 / 2.9 spacings from it, 1.0 / 0.7 from the
-    axis refitted on the grown chain), and what that first tube took past the chain's end or along the seam
-    (30 / 14 trunk voxels) was kept by the later, better passes. Off by default (figures: docs/segment.md,
-    AA)."""
+    upper_arm_refit: bool = True
+    """After AA's passes, the tube of each pressed chain that gained is fitted once more on the chain as grown
+    and what the passes claimed outside it (or cut off by what it gives back from the chain as it was) goes
+    back to the trunk. The first pass fits the axis on the pressed half's free surface alone, and off the
+    aligned lattice it can be 11 deg off the arm: walk s1 and s3 at (1, 1, 1) cm put the shoulder joint 3.8 /
+    2.9 spacings from that axis (1.0 / 0.7 from the refitted one), and what the first tube took past the
+    chain's end and along the seam (30 / 17 trunk voxels) the later, better passes kept. Exact voxels, the 80
+    synth cases aligned and the 24 open cases on six other lattices (224 bodies): 44 change, no arm chain less
+    pure by more than 0.001, trunks -0.0 to -0.3 points; walk s1 / s3 at (1, 1, 1) cm arm 3 0.939 -> 0.998 /
+    0.948 -> 0.990, walk s1 at (0.5, 1.3, 0.7) cm 0.857 -> 0.922, walk s3 turned 20 deg 0.945 -> 0.988, walk at
+    2.5 cm 0.936 -> 0.977, aligned walk s3 0.962 -> 1.000. ``python benchmarks/bench_segment.py --lattices``:
+    six off-lattice lattices 101 -> 105 of 144 at trunk 0.87, aligned unchanged. A post-pass:
+    ``Segmentation.core`` does not see it."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes

@@ -153,17 +153,20 @@ def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarra
         for r in out.values():
             if r["gained"] and r["chain"] not in hung:
                 r["refit_given_back"] = _refit_give_back(idx, W, segid, site, n_grown, depth, p, r["chain"],
-                                                         segid0 == r["chain"], site0)
+                                                         segid0 == r["chain"], site0, r["attached_high"])
                 r["gained"] -= r["refit_given_back"]
     return list(out.values())
 
 
-def _refit_give_back(idx, W, segid, site, n_grown, depth, p, c, base, site0) -> int:
+def _refit_give_back(idx, W, segid, site, n_grown, depth, p, c, base, site0, attached_high=True) -> int:
     """Refit chain ``c``'s tube on the chain as grown by the passes; give back what they claimed outside it.
 
-    ``base`` (n,) bool: the chain's nodes before the passes; ``site0``: the site values before the passes.
-    A claimed node stays with the chain when it passes the claim's tests against the refitted tube (within the
-    tube's radius plus ``upper_arm_margin``, along the attached half up to ``upper_arm_reach`` past the grown
+    ``base`` (n,) bool: the chain's nodes before the passes; ``site0``: the site values before the passes;
+    ``attached_high``: the chain's attached end holds its higher site values, as the first pass found it
+    (claimed nodes take the site value of the node they were reached from, so the order stays; the trunk
+    contact, which the passes changed, is not asked again). A claimed node stays with the chain when it passes
+    the claim's tests against the refitted tube (within the tube's radius plus ``upper_arm_margin``, along
+    the axis from the median of the chain's nodes before the passes up to ``upper_arm_reach`` past the grown
     chain's end, depth excess at most ``upper_arm_tol``) and is connected to the chain as it was before the
     passes through such nodes. Returns the number of nodes given back (0 where the refit is not a tube)."""
     nseg = int(segid.max()) + 1
@@ -176,10 +179,9 @@ def _refit_give_back(idx, W, segid, site, n_grown, depth, p, c, base, site0) -> 
     tnodes = segid == trunk
     nodes = np.flatnonzero(segid == c)
     order = nodes[np.argsort(site[nodes], kind="stable")]
+    if not attached_high:
+        order = order[::-1]
     touch = np.asarray(W[order] @ tnodes.astype(np.float64)).ravel() > 0
-    q = max(1, order.size // 10)
-    if touch[:q].sum() > touch[-q:].sum():
-        order, touch = order[::-1], touch[::-1]
     t = _arm_tube(X, depth, order, touch)
     if t is None or t["tilt_deg"] > p.upper_arm_max_tilt_deg or t["shift"] > t["R"]:
         return 0
@@ -191,7 +193,11 @@ def _refit_give_back(idx, W, segid, site, n_grown, depth, p, c, base, site0) -> 
     perp = np.linalg.norm(v - s[:, None] * t["axis"], axis=1)
     ex = depth[pool] - (t["R"] - perp)
     ex = (Wp @ ex + ex) / deg
-    ok = ((s >= t["s_lo"]) & (s <= t["s_end"] + p.upper_arm_reach) & (perp < t["R"] + p.upper_arm_margin)
+    # along the chain from the median of its nodes before the passes (the grown chain's median lies past the
+    # nodes the first pass took beside the old attached half)
+    b = np.flatnonzero(base & (segid == c))
+    s_lo = float(np.median((X[b] - t["point"]) @ t["axis"])) if b.size else t["s_lo"]
+    ok = ((s >= s_lo) & (s <= t["s_end"] + p.upper_arm_reach) & (perp < t["R"] + p.upper_arm_margin)
           & (ex <= p.upper_arm_tol))
     keep = np.zeros(segid.size, bool)
     keep[pool[ok]] = True
@@ -236,10 +242,11 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset())
         if touch[:q].sum() > touch[-q:].sum():
             order, touch = order[::-1], touch[::-1]
         m = order.size
+        attached_high = bool(site[order[-1]] >= site[order[0]])
         contact = float(touch[m // 2: int(0.9 * m)].mean()) if int(0.9 * m) > m // 2 else 0.0
         free_contact = float(touch[int(0.25 * m): m // 2].mean()) if m // 2 > int(0.25 * m) else 1.0
         rec = {"chain": int(c), "radius": 0.0, "contact": round(contact, 2), "free_contact": round(free_contact, 2),
-               "shift": 0.0, "tilt_deg": 0.0, "gained": 0, "why": ""}
+               "shift": 0.0, "tilt_deg": 0.0, "gained": 0, "why": "", "attached_high": attached_high}
         out.append(rec)
         ahead = p.upper_arm_reach  # how far past the chain's end the tube is followed (node spacings)
         hanging = False

@@ -117,8 +117,6 @@ def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
 OFF_LATTICE_M = (0.01, 0.01, 0.01)
 _OFF_LATTICE_FAILS = {  # departure Z (runon_cut, on since session 9) cuts back the legs that ran on; docs/segment.md
     ("run", None): "trunk 1:0.945(3686): holds {'leg5': 53, 'leg6': 102, 'head2': 33}",
-    ("walk", 1): "arm 3:0.94(492): 30 trunk voxels (shoulder), all from AA's claim (the chain as grown is "
-                 "1.00(307)), 0-6 spacings past the chain's end, inside its tube",
     ("run", 1): "trunk 1:0.79(5787): holds {'arm4': 92, 'leg5': 173, 'leg6': 838}: leg 6's thigh stays in the "
                 "trunk (its chain holds 570 of 1408)",
     ("reach_up", 1): "leg 6:0.88(1635): 204 trunk voxels (Z cut it back by 347 nodes, still past the hip); "
@@ -127,8 +125,8 @@ _OFF_LATTICE_FAILS = {  # departure Z (runon_cut, on since session 9) cuts back 
                    "(shoulder); trunk 1:0.94(2716): holds {'leg5': 76, 'leg6': 76}",
     ("run", 2): "trunk 1:0.92(2789): holds {'leg5': 89, 'leg6': 99}: Z cut leg 5 back (130 nodes) and the "
                 "thighs' tops stay in the trunk",
-    ("walk", 3): "arm 3:0.95(324): 17 trunk voxels (shoulder), from AA's claim (the chain as grown is 1.00(211)); "
-                 "trunk 1:0.95(2925): holds {'arm4': 59, 'leg5': 32}",
+    ("walk", 3): "trunk 1:0.948(2940): holds {'arm4': 59, 'leg5': 32, 'leg6': 29, 'arm3': 23} (arm 3 0.99(309) "
+                 "since upper_arm_refit)",
     ("run", 3): "trunk 1:0.78(3688): holds {'head2': 39, 'arm4': 150, 'leg5': 114, 'leg6': 493}: arm 4's chain is "
                 "Type 2 (200 of 350) and leg 6's thigh stays in the trunk (its chain holds 312 of 805)",
     ("a_pose", 2): "trunk 1:0.946(2712): holds {'leg5': 58, 'leg6': 58, 'head2': 30}: Z cuts both legs at the "
