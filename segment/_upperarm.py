@@ -44,6 +44,12 @@ claim is kept only when it holds ``upper_arm_hanging_min_length`` spacings of th
 shoulder past a chain that had reached its joint). The raised arms of T, star and reach up point into the
 trunk (cosine 0.45-0.99) and are left alone.
 
+After the passes (``upper_arm_refit``) each pressed chain's tube is fitted once more on the chain as grown,
+and what the passes claimed outside that tube goes back to the trunk: the first pass fits the axis on the
+pressed half's free surface alone, which off the aligned lattice can lie 11 deg off the arm (walk s1 and s3 at
+(1, 1, 1) cm: the shoulder joint 3.8 / 2.9 spacings from its axis), and what that first tube took beside the
+upper arm on the chest's side wall (30 / 14 trunk voxels) the later, better passes kept.
+
 Known weakness: past the chain's end (``upper_arm_reach``) the tube is
 extrapolated, and where the trunk's surface there is shallow (the shoulder's
 top) it takes a few trunk voxels (run, default subject: 8 of 115 claimed).
