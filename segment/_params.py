@@ -767,6 +767,13 @@ class SegmentParams:
     2.5 cm 0.936 -> 0.977, aligned walk s3 0.962 -> 1.000. ``python benchmarks/bench_segment.py --lattices``:
     six off-lattice lattices 101 -> 105 of 144 at trunk 0.87, aligned unchanged. A post-pass:
     ``Segmentation.core`` does not see it."""
+    upper_arm_keep_pressed: bool = False
+    """A chain one of AA's passes claimed for as pressed stays an arm in the later passes: its contact and
+    radius gates are not asked again and its orientation is kept. The later passes refit the tube on the
+    grown chain, whose free stretch (ranks 0.25-0.5 from the free end) moves up the arm as the chain grows at
+    its attached end and measures it thicker (walk s3 at (1, 1, 1) cm: R 2.17 -> 2.31, over 0.45 of the
+    body's inscribed radius: "thick" from the second pass on, and the 46 arm voxels the refitted tube holds
+    stay in the trunk). Off (figures: docs/segment.md, AE)."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes

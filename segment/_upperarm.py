@@ -142,11 +142,16 @@ def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarra
     """
     out: dict = {}
     hung: set = set()
+    pressed: dict = {}  # chain -> attached_high, for the chains a pass claimed for as pressed
     segid0, site0 = segid.copy(), site.copy()
     for _ in range(p.upper_arm_passes):
-        got = _claim_once(idx, W, segid, site, types, n_grown, depth, p, frozenset(hung))
+        got = _claim_once(idx, W, segid, site, types, n_grown, depth, p, frozenset(hung), pressed)
         # a hanging (not pressed) chain's tube is extrapolated once, not again from its new end
         hung |= {r["chain"] for r in got if r.get("hanging") and r["gained"]}
+        if p.upper_arm_keep_pressed:
+            # its own claim takes the trunk contact away that made it pressed: it stays pressed, same orientation
+            pressed.update({r["chain"]: r["attached_high"] for r in got
+                            if r["gained"] and not r.get("hanging") and r["chain"] not in pressed})
         for r in got:
             if r["chain"] not in out:
                 out[r["chain"]] = dict(r, passes=[])
@@ -221,8 +226,12 @@ def _refit_give_back(idx, W, segid, site, n_grown, depth, p, c, base, site0, att
     return int(back.size)
 
 
-def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset()):
-    """One pass of :func:`claim_pressed_upper_arms` (the tube refitted on the chains as they are now)."""
+def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset(), pressed=None):
+    """One pass of :func:`claim_pressed_upper_arms` (the tube refitted on the chains as they are now).
+
+    ``pressed``: chain -> attached_high for chains an earlier pass claimed for as pressed
+    (``upper_arm_keep_pressed``): their contact gates are not asked again and their orientation is kept."""
+    pressed = pressed or {}
     if idx.shape[1] != 3 or not np.any(segid >= n_grown):
         return []
     nseg = int(segid.max()) + 1
@@ -245,7 +254,10 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset())
         order = nodes[np.argsort(site[nodes], kind="stable")]
         touch = np.asarray(W[order] @ tnodes.astype(np.float64)).ravel() > 0
         q = max(1, order.size // 10)
-        if touch[:q].sum() > touch[-q:].sum():
+        if c in pressed:
+            if pressed[c] != bool(site[order[-1]] >= site[order[0]]):
+                order, touch = order[::-1], touch[::-1]
+        elif touch[:q].sum() > touch[-q:].sum():
             order, touch = order[::-1], touch[::-1]
         m = order.size
         attached_high = bool(site[order[-1]] >= site[order[0]])
@@ -259,13 +271,13 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset())
         if c in skip:
             rec["why"] = "hanging, claimed"
             continue
-        if contact < p.upper_arm_min_contact:
+        if contact < p.upper_arm_min_contact and c not in pressed:
             # a Type 2 chain has no free end to follow a tube from
             if not p.upper_arm_hanging or c >= len(types) or types[c] != 1:
                 rec["why"] = "not pressed"
                 continue
             hanging = True
-        if free_contact > p.upper_arm_max_free_contact:
+        if free_contact > p.upper_arm_max_free_contact and c not in pressed:
             rec["why"] = "no free stretch"
             continue
         t = _arm_tube(X, depth, order, touch)
@@ -286,7 +298,7 @@ def _claim_once(idx, W, segid, site, types, n_grown, depth, p, skip=frozenset())
                 continue
             rec["hanging"] = True
             ahead = p.upper_arm_hanging_reach
-        if t["R"] > p.upper_arm_max_radius_fraction * body_r:
+        if t["R"] > p.upper_arm_max_radius_fraction * body_r and c not in pressed:
             rec["why"] = "thick"
             continue
         if t["tilt_deg"] > p.upper_arm_max_tilt_deg or t["shift"] > t["R"]:
