@@ -767,13 +767,20 @@ class SegmentParams:
     2.5 cm 0.936 -> 0.977, aligned walk s3 0.962 -> 1.000. ``python benchmarks/bench_segment.py --lattices``:
     six off-lattice lattices 101 -> 105 of 144 at trunk 0.87, aligned unchanged. A post-pass:
     ``Segmentation.core`` does not see it."""
-    upper_arm_keep_pressed: bool = False
+    upper_arm_keep_pressed: bool = True
     """A chain one of AA's passes claimed for as pressed stays an arm in the later passes: its contact and
     radius gates are not asked again and its orientation is kept. The later passes refit the tube on the
     grown chain, whose free stretch (ranks 0.25-0.5 from the free end) moves up the arm as the chain grows at
     its attached end and measures it thicker (walk s3 at (1, 1, 1) cm: R 2.17 -> 2.31, over 0.45 of the
     body's inscribed radius: "thick" from the second pass on, and the 46 arm voxels the refitted tube holds
-    stay in the trunk). Off (figures: docs/segment.md, AE)."""
+    stay in the trunk). With ``upper_arm_refit`` on, exact voxels, the 224 bodies of AE (80 synth cases
+    aligned, the 24 open cases on six other lattices): 20 change, every trunk but one purer (walk s3 at
+    (1, 1, 1) cm 0.948 -> 0.969, 1.44 cm walk s2 0.759 -> 0.777 (leg 6 takes its thigh's top back, 1081 -> 1294
+    at 1.000), bow s3 0.858 -> 0.867, sit 0.755 -> 0.763; walk s2 at (1.7, 0.4, 1.1) cm 0.930 -> 0.929) and arm
+    chains that grow by 1-50 nodes at -1.8 to +0.7 points, none below 0.95 (turned 20 deg run arm 4 0.986 ->
+    0.968, walk s3 at (1, 1, 1) cm arm 3 0.990 -> 0.976, walk s2 at (1.7, 0.4, 1.1) cm 0.988 -> 0.979, 2.5 cm
+    run 0.958 -> 0.950). ``bench_segment.py --lattices``: (1, 1, 1) cm 20 / 19 / 17 / 13 -> 20 / 19 / 18 / 14
+    at trunk 0.87 / 0.90 / 0.93 / 0.95, the other lattices unchanged. A post-pass: end to end identical."""
     fork_chains: bool = True
     """Continue the two chains of a fork (two grown Type 1 chains of one thickness whose attached ends lie
     side by side: the legs) past the crotch, where their growing stopped, through the free and trunk nodes

@@ -125,8 +125,6 @@ _OFF_LATTICE_FAILS = {  # departure Z (runon_cut, on since session 9) cuts back 
                    "(shoulder); trunk 1:0.94(2716): holds {'leg5': 76, 'leg6': 76}",
     ("run", 2): "trunk 1:0.92(2789): holds {'leg5': 89, 'leg6': 99}: Z cut leg 5 back (130 nodes) and the "
                 "thighs' tops stay in the trunk",
-    ("walk", 3): "trunk 1:0.948(2940): holds {'arm4': 59, 'leg5': 32, 'leg6': 29, 'arm3': 23} (arm 3 0.99(309) "
-                 "since upper_arm_refit)",
     ("run", 3): "trunk 1:0.78(3688): holds {'head2': 39, 'arm4': 150, 'leg5': 114, 'leg6': 493}: arm 4's chain is "
                 "Type 2 (200 of 350) and leg 6's thigh stays in the trunk (its chain holds 312 of 805)",
     ("a_pose", 2): "trunk 1:0.946(2712): holds {'leg5': 58, 'leg6': 58, 'head2': 30}: Z cuts both legs at the "

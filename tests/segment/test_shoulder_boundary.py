@@ -16,8 +16,9 @@ from segment._segment import _node_depth
 from segment._upperarm import _refit_give_back
 
 SHIFT = (0.01, 0.01, 0.01)
-ON = SegmentParams(upper_arm_refit=True)
-OFF = SegmentParams(upper_arm_refit=False)
+# the refit alone (upper_arm_keep_pressed, which lets the later passes claim more, has its own test below)
+ON = SegmentParams(upper_arm_refit=True, upper_arm_keep_pressed=False)
+OFF = SegmentParams(upper_arm_refit=False, upper_arm_keep_pressed=False)
 
 
 def _arm(seg, lab, part):
