@@ -48,7 +48,10 @@ After the passes (``upper_arm_refit``) each pressed chain's tube is fitted once 
 and what the passes claimed outside that tube goes back to the trunk: the first pass fits the axis on the
 pressed half's free surface alone, which off the aligned lattice can lie 11 deg off the arm (walk s1 and s3 at
 (1, 1, 1) cm: the shoulder joint 3.8 / 2.9 spacings from its axis), and what that first tube took beside the
-upper arm on the chest's side wall (30 / 14 trunk voxels) the later, better passes kept.
+upper arm on the chest's side wall (30 / 14 trunk voxels) the later, better passes kept. A chain a pass
+claimed for as pressed stays an arm in the later passes (``upper_arm_keep_pressed``: its contact and radius
+gates are not asked again, its orientation is kept): its own claim takes the trunk contact away, and the free
+stretch of the grown chain lies higher up the arm and measures it thicker.
 
 Known weakness: past the chain's end (``upper_arm_reach``) the tube is
 extrapolated, and where the trunk's surface there is shallow (the shoulder's
