@@ -141,7 +141,9 @@ def claim_pressed_upper_arms(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarra
         principal axis), ``gained`` (trunk nodes it took over all passes; 0 where a gate failed) and ``why``
         ("" or the gate), as measured in the first pass; ``passes`` lists the nodes gained per pass. A chain
         below the contact gate also has ``ahead_cos`` (``upper_arm_hanging``) and, where it was claimed for,
-        ``hanging`` True.
+        ``hanging`` True. ``attached_high``: the chain's attached end holds its higher site values (first
+        pass); ``refit_given_back`` (``upper_arm_refit``): nodes the refit gave back, already taken off
+        ``gained``.
     """
     out: dict = {}
     hung: set = set()
