@@ -134,23 +134,52 @@ class SegmentParams:
     10 / 6, the segmentation about twice as slow; on the standard suite carved at 1.5 cm registered 77 % -> 73 %
     (5 registrations lost: arms_at_sides s4, hands_clasped s3, hand_on_knee s1, leg_raised s4, noisy sit s3; 2
     gained: stand s3, leg_raised s1), joint median 24.9 -> 25.1 mm."""
-    reference_coarse_trim_factor: float = 3.0
+    reference_coarse_trim_factor: float = 2.0
     """Above ``reference_voxel_m`` (a coarser lattice), ``end_trim_factor`` is lowered to this
     (``_spline.resolution_params``; at or below the reference nothing changes; set it to ``end_trim_factor`` or
-    more for off). The end trim drops the trailing steps whose error exceeds ``max(end_trim_fraction x
-    threshold, end_trim_factor x the chain's median step error)``; on a coarse lattice a step (0.5 N0 = 20
-    nodes) spans more of a limb's layers (2.5 of an arm's 8-voxel layers at 2.5 cm, 1.6 at 2 cm), and 3 x the
-    median kept the steps that had entered the shoulder or the pelvis (reach_up s3 at 2.5 cm: arms 0.90 ->
-    1.00). Exact voxels, the 24 open cases, six-chain test at trunk 0.87 / 0.90 / 0.93 / 0.95, 3 -> 2: aligned
-    2.5 cm 14 / 13 / 12 / 8 -> 13 / 13 / 12 / 8, 2.5 cm shifted (1, 1, 1) cm 8 / 7 / 6 / 4 -> 11 / 9 / 5 / 4,
-    aligned 3 cm 8 / 8 / 6 / 4 -> 11 / 11 / 9 / 6 (at 1.0: 14 / 14 / 13 / 8, 12 / 10 / 6 / 5, 12 / 12 / 7 /
-    4); 2 cm identical by construction. Standard suite carved at 2.5 cm (one grid phase), mirror-invariant
-    label accuracy / registered / joint median: 81.0 % / 57 % / 39.6 mm -> 81.3 % / 63 % / 40.1 mm (5
-    registrations gained, none lost; at 1.0: 79.8 % / 58 % / 39.1 mm, 27 cases down by > 1 point).
-    **Off by default (3.0 = end_trim_factor)**: the rule keys on the voxel size in metres, not on the body's size
-    in voxels, and on the real ETH David capture (a statue 4.3 units tall, carved at 0.03 units: a finer lattice
-    relative to the body than 2 cm is for a person) 2 loses the raised left arm (registered as the hanging one;
-    P 0.84 -> 0.69). docs/segment.md, "Above 2 cm: the end trim"."""
+    more for off), and with ``reference_body_rule="coarse"`` (the default) only where the body is coarse in
+    voxels too (``reference_body_nodes``). The end trim drops the trailing steps whose error exceeds
+    ``max(end_trim_fraction x threshold, end_trim_factor x the chain's median step error)``; on a coarse
+    lattice a step (0.5 N0 = 20 nodes) spans more of a limb's layers (2.5 of an arm's 8-voxel layers at 2.5
+    cm, 1.6 at 2 cm), and 3 x the median kept the steps that had entered the shoulder or the pelvis (reach_up
+    s3 at 2.5 cm: arms 0.90 -> 1.00). Exact voxels, the 24 open cases, six-chain test at trunk 0.87 / 0.90 /
+    0.93 / 0.95, 3 -> 2 (measured at 8ac9a8d): aligned 2.5 cm 14 / 13 / 12 / 8 -> 13 / 13 / 12 / 8, 2.5 cm
+    shifted (1, 1, 1) cm 8 / 7 / 6 / 4 -> 11 / 9 / 5 / 4, aligned 3 cm 8 / 8 / 6 / 4 -> 11 / 11 / 9 / 6; 2 cm
+    identical by construction. Standard suite carved at 2.5 cm (one grid phase), mirror-invariant label
+    accuracy / registered / joint median, 3 -> 2 with the body gate: 81.0 % / 57 % / 39.2 mm -> 81.3 % / 63 % /
+    40.0 mm. It was off (3.0) while it keyed on metres alone: on the real ETH David capture (a statue 4.3 units
+    tall, carved at 0.03 units, finer relative to the body than 2 cm is for a person) it lost the raised left
+    arm (P 0.84 -> 0.69); the body gate leaves David alone (relative spacing 0.57). docs/segment.md, "Above 2
+    cm: the end trim"."""
+    reference_body_nodes: float = 7400.0
+    """The body's size in voxels at ``reference_voxel_m``, as a node count: the default synth subject
+    voxelised at 2 cm has 7172-7422 nodes over its 18 poses (7408 in the T pose). The node spacing relative to
+    the reference, measured on the body, is ``(reference_body_nodes / n) ** (1/3)`` with n the nodes of the
+    largest component (3-D only), the same in any units (a COLMAP model is up to scale). The node count is the
+    measure because it is a volume: across the 18 poses of one synth subject its cube root varies by 0.3-0.6 %
+    (coefficient of variation; 4 % over the carves of one subject of the standard suite), where the largest
+    node depth (the distance transform) varies by 1.5-3 % (28 % on carves: contact poses fill it) and the
+    stature in voxels along the principal axis by 12 %. Between subjects it varies with their size and girth
+    (standard suite at 2 cm: 0.85 for s1, 1.0 for s4, 1.1 for s2, 1.65 for the child s3). Used as
+    ``reference_body_rule`` says. docs/segment.md, "Voxel size"."""
+    reference_body_rule: str = "coarse"
+    """What the body's relative spacing (``reference_body_nodes``) decides. ``"off"``: nothing (the rules key on
+    the node spacing in metres alone). ``"coarse"`` (default): the coarse end trim (``reference_coarse_trim_factor``)
+    applies only where the body's relative spacing is also above ``1 + reference_body_tol``; everything else
+    keys on metres, so at 2 cm and below this is the same as ``"off"`` by construction, and the real David
+    capture carved at 0.03 units (relative spacing 0.57) keeps its raised arm. ``"all"``: every rule keys on the
+    body, in place of ``spacing / reference_voxel_m``, so a body is segmented identically in metres,
+    millimetres or any units (tests/segment/test_units.py). Opt-in, because it is not a net gain on synth bodies
+    in metres: against ``"coarse"``, the 24 open cases at 1.44 cm (trunk 0.87 / 0.90 / 0.93 / 0.95) 20 / 20 /
+    14 / 9 -> 17 / 17 / 12 / 6 (subject 2's arms keep the shoulder at a threshold x 0.80 in place of x 0.72);
+    standard suite carved at 1.5 cm (with the coarse trim off), label accuracy / registered / joint median 83.5 % /
+    76 % / 24.8 mm -> 83.3 % / 74 % / 25.6 mm; at 2 cm, where subjects other than the default are scaled too, four grid phases
+    84.09 % / 74.7 % / 28.1 mm -> 84.08 % / 76.2 % / 27.9 mm and held out 84.75 % / 76.7 % / 26.1 mm ->
+    84.73 % / 80.0 % / 27.0 mm (strict scores); the David capture registers (P 0.84 -> 0.90) but its hanging
+    right hand goes to the right leg."""
+    reference_body_tol: float = 0.03
+    """A body's relative spacing within this of 1 counts as the reference: the default subject's poses at 2 cm
+    give 0.996-1.011."""
     end_trim_fraction: float = 0.5
     """After stopping, drop trailing steps whose end error exceeded this fraction of the threshold (junction onset)."""
     end_trim_factor: float = 3.0
@@ -894,6 +923,13 @@ class SegmentParams:
             raise EigenbodyError(f"SegmentParams.reference_voxel_m: expected >= 0 (0: off), got {self.reference_voxel_m}")
         if not self.reference_coarse_trim_factor >= 0:
             raise EigenbodyError(f"SegmentParams.reference_coarse_trim_factor: expected >= 0, got {self.reference_coarse_trim_factor}")
+        if self.reference_body_rule not in ("off", "coarse", "all"):
+            raise EigenbodyError(f"SegmentParams.reference_body_rule: expected 'off', 'coarse' or 'all', got {self.reference_body_rule!r}")
+        if not (self.reference_body_nodes > 0 or self.reference_body_rule == "off"):
+            raise EigenbodyError(f"SegmentParams.reference_body_nodes: expected > 0 with reference_body_rule "
+                                 f"{self.reference_body_rule!r}, got {self.reference_body_nodes}")
+        if not 0 <= self.reference_body_tol < 1:
+            raise EigenbodyError(f"SegmentParams.reference_body_tol: expected in [0, 1), got {self.reference_body_tol}")
         if not 0 < self.theta_max_deg < 90:
             raise EigenbodyError(f"SegmentParams.theta_max_deg: expected in (0, 90), got {self.theta_max_deg}")
         if not 0 <= self.unassigned_fraction < 1:

@@ -27,7 +27,14 @@ from ._records import ChainEnd, EndConnection, EndGraph, Segment, Segmentation
 from ._run_on import cut_run_on_chains
 from ._shoulder import trim_to_tube
 from ._solids import redecide_junctions
-from ._spline import EXCESS_FIELDS, fit_curve, grow_chains, resolution_params
+from ._spline import (
+    EXCESS_FIELDS,
+    body_relative_spacing,
+    fit_curve,
+    grow_chains,
+    relative_spacing,
+    resolution_params,
+)
 from ._upperarm import claim_pressed_upper_arms
 
 __all__ = ["segment_grid", "segment_nodes", "build_end_graph", "local_thin_mask"]
@@ -115,8 +122,6 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     report, close = _reporter(progress)
     t0 = time.perf_counter()
     info: dict = {"params": p.as_dict(), "timings_s": timings, "connectivity": conn}
-    p = resolution_params(p, spacing)  # thresholds rescaled below the reference node spacing (2 cm)
-    info["resolution_scaled"] = {k: getattr(p, k) for k in ("end_error_threshold", "end_trim_factor", "step_fraction", *EXCESS_FIELDS)}
 
     def fail(msg, **kw):
         close()
@@ -141,6 +146,11 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
     idx = idx[keep].astype(np.int64)
     pts = pts[keep]
     n = keep.size
+    # thresholds rescaled to the node spacing relative to the reference (2 cm), in metres or by the body's size
+    info["resolution_relative_spacing"] = relative_spacing(p, spacing, n if k == 3 else None)
+    info["resolution_body_relative_spacing"] = body_relative_spacing(p, n if k == 3 else None)
+    p = resolution_params(p, spacing, n if k == 3 else None)
+    info["resolution_scaled"] = {k_: getattr(p, k_) for k_ in ("end_error_threshold", "end_trim_factor", "step_fraction", *EXCESS_FIELDS)}
     timings["graph"] = time.perf_counter() - t0
     report("graph", 0.1)
     comp_msg = f"; {len(dropped)} smaller component(s) dropped ({sum(dropped)} nodes)" if dropped else ""

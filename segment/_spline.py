@@ -249,7 +249,53 @@ def _line_error(P, u):
 EXCESS_FIELDS = ("fork_max_excess", "fork_max_end_excess", "junction_tol", "junction_max_end_excess")
 
 
-def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
+def body_relative_spacing(p: SegmentParams, n_nodes: int | None) -> float | None:
+    """The node spacing relative to the reference measured on the body: ``(reference_body_nodes / n_nodes) **
+    (1/3)``, 1.0 within ``reference_body_tol`` of 1; None without a node count (2-D input) or with
+    ``reference_body_nodes`` 0. The same for one body in any units."""
+    if not p.reference_body_nodes > 0 or not n_nodes or n_nodes <= 0:
+        return None
+    f = float(p.reference_body_nodes / n_nodes) ** (1.0 / 3.0)
+    return 1.0 if abs(f - 1.0) <= p.reference_body_tol else f
+
+
+def relative_spacing(p: SegmentParams, spacing: float, n_nodes: int | None = None) -> float | None:
+    """The node spacing relative to the reference (``reference_voxel_m``) that ``resolution_params`` keys on.
+
+    With ``reference_body_rule="all"``, the body's (``body_relative_spacing``): the same in any units. Else
+    (the metric rule) ``spacing / reference_voxel_m``, 1.0 within 1e-6 (a spacing estimated from points at the
+    reference size is the reference).
+
+    Parameters
+    ----------
+    p : SegmentParams
+    spacing : float
+        Node spacing in the points' units (the metric rule: metres).
+    n_nodes : int, optional
+        Nodes of the body (the largest connected component; 3-D voxels only).
+
+    Returns
+    -------
+    float or None
+        None where nothing is scaled whatever the spacing: ``reference_voxel_m`` 0 (off); the body rule without
+        ``n_nodes`` (2-D input); the metric rule at a spacing of 1 or more above the reference (pixels, unit
+        grids: not metres) or a spacing that is not positive.
+    """
+    ref = p.reference_voxel_m
+    if not ref > 0:
+        return None
+    if p.reference_body_rule == "all":
+        return body_relative_spacing(p, n_nodes)
+    if not spacing > 0:
+        return None
+    if abs(spacing - ref) <= 1e-6 * ref:
+        return 1.0
+    if spacing > ref and spacing >= 1.0:
+        return None
+    return float(spacing) / ref
+
+
+def resolution_params(p: SegmentParams, spacing: float, n_nodes: int | None = None) -> SegmentParams:
     """``p`` with its resolution-dependent thresholds rescaled to the node spacing (``reference_voxel_m``).
 
     The eigenmap itself converges with the voxel size (on synth bodies its eigenvalues over h^2 agree within
@@ -273,15 +319,21 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
       reference_voxel_m``, so that the step stays about the same share of a layer. Off by default: on the
       standard suite carved at 1.5 cm it lost 5 registrations and gained 2 (77 % -> 73 % registered).
 
-    * ``end_trim_factor``, above the reference only, and only when ``reference_coarse_trim_factor`` is set
-      below it (off by default: it keys on metres, and a real capture in other units lost an arm; 2 measured
-      on synth bodies in metres): lowered to ``reference_coarse_trim_factor``. The end
+    * ``end_trim_factor``, above the reference only, when ``reference_coarse_trim_factor`` is below it (2 by
+      default) and, with ``reference_body_rule="coarse"`` (the default), only where the body is coarse in
+      voxels too (``body_relative_spacing`` > 1: keyed on metres alone, the real David capture, 4.3 units tall
+      and carved at 0.03 units, lost its raised arm; relative to his body that lattice is fine, 0.57): lowered
+      to ``reference_coarse_trim_factor``. The end
       trim drops trailing steps whose error exceeds ``max(end_trim_fraction x threshold, end_trim_factor x
       median step error)``; on a coarser lattice a step of 0.5 N0 spans more of a limb's layers (2.5 of an
       arm's 8-voxel layers at 2.5 cm), and 3 x the chain's median step error kept the steps that had entered
       the shoulder or the pelvis (reach_up s3 at 2.5 cm: arms 0.90 -> 1.00; the 24 open cases at trunk 0.87:
       2.5 cm shifted 8 -> 11, 3 cm 8 -> 11, aligned 2.5 cm 14 -> 13; standard suite carved at 2.5 cm: 5
       registrations gained, none lost).
+
+    ``reference_body_rule="all"`` keys all of these on ``body_relative_spacing`` in place of ``spacing /
+    reference_voxel_m`` (any units; opt-in: on synth bodies in metres it lost 3 of the 24 open cases at
+    1.44 cm).
 
     Above the reference nothing else is scaled: at 2.5 cm the proportional threshold lost 3 of the 24 open
     cases and the metric tolerances lowered the trunk's mean purity (0.924 -> 0.907), where depth is
@@ -292,22 +344,31 @@ def resolution_params(p: SegmentParams, spacing: float) -> SegmentParams:
     ----------
     p : SegmentParams
     spacing : float
-        Node spacing in the points' units (metres for voxels: a spacing of 1 or more, as for pixels or a
-        unit grid, is left unscaled).
+        Node spacing in the points' units (the metric rule: metres for voxels; a spacing of 1 or more, as for
+        pixels or a unit grid, is left unscaled).
+    n_nodes : int, optional
+        Nodes of the body (3-D), for ``reference_body_rule``: with ``"coarse"`` the coarse end trim applies only
+        where the body's relative spacing (``body_relative_spacing``) is above the reference too; with
+        ``"all"`` every rule keys on it in place of ``spacing / reference_voxel_m``, so that the same body
+        gives the same parameters in any units. Without it, the coarse trim is not applied under ``"coarse"``
+        and nothing is scaled under ``"all"``.
 
     Returns
     -------
     SegmentParams
         ``p`` itself when nothing is scaled, else a copy with those fields scaled.
     """
-    ref = p.reference_voxel_m
-    if not ref > 0 or not spacing > 0 or abs(spacing - ref) <= 1e-6 * ref:
-        return p  # (1e-6: a spacing estimated from points at the reference size is the reference)
-    if spacing > ref:
-        if spacing >= 1.0 or p.reference_coarse_trim_factor >= p.end_trim_factor:
-            return p  # pixels, unit grids (not metres), or the coarse factor off
+    f = relative_spacing(p, spacing, n_nodes)
+    if f is None or f == 1.0:
+        return p
+    if f > 1.0:
+        if p.reference_coarse_trim_factor >= p.end_trim_factor:
+            return p  # the coarse factor off
+        if p.reference_body_rule == "coarse":
+            fb = body_relative_spacing(p, n_nodes)
+            if fb is None or fb <= 1.0:
+                return p  # coarse in metres, not relative to the body (David at 0.03 units: 0.57)
         return replace(p, end_trim_factor=p.reference_coarse_trim_factor)
-    f = float(spacing) / ref
     step = p.step_fraction * f if p.reference_step_scaling else p.step_fraction
     return replace(p, end_error_threshold=p.end_error_threshold * f, step_fraction=step,
                    **{k: getattr(p, k) / f for k in EXCESS_FIELDS})
