@@ -143,11 +143,11 @@ class SegmentParams:
     lattice a step (0.5 N0 = 20 nodes) spans more of a limb's layers (2.5 of an arm's 8-voxel layers at 2.5
     cm, 1.6 at 2 cm), and 3 x the median kept the steps that had entered the shoulder or the pelvis (reach_up
     s3 at 2.5 cm: arms 0.90 -> 1.00). Exact voxels, the 24 open cases, six-chain test at trunk 0.87 / 0.90 /
-    0.93 / 0.95, 3 -> 2 (measured at 8ac9a8d): aligned 2.5 cm 14 / 13 / 12 / 8 -> 13 / 13 / 12 / 8, 2.5 cm
-    shifted (1, 1, 1) cm 8 / 7 / 6 / 4 -> 11 / 9 / 5 / 4, aligned 3 cm 8 / 8 / 6 / 4 -> 11 / 11 / 9 / 6; 2 cm
-    identical by construction. Standard suite carved at 2.5 cm (one grid phase), mirror-invariant label
-    accuracy / registered / joint median, 3 -> 2 with the body gate: 81.0 % / 57 % / 39.2 mm -> 81.3 % / 63 % /
-    40.0 mm. It was off (3.0) while it keyed on metres alone: on the real ETH David capture (a statue 4.3 units
+    0.93 / 0.95, 3 -> 2 (with the body gate): aligned 2.5 cm 15 / 14 / 12 / 8 -> 14 / 14 / 12 / 8, 2.5 cm
+    shifted (1, 1, 1) cm 8 / 7 / 6 / 4 -> 11 / 9 / 5 / 4, aligned 3 cm 9 / 9 / 7 / 4 -> 12 / 12 / 10 / 6; 2 cm
+    and below identical by construction. Standard suite carved at 2.5 cm (one grid phase), mirror-invariant
+    label accuracy / registered / joint median 81.0 % / 57 % / 39.2 mm -> 81.3 % / 63 % / 40.0 mm (strict 78.8 %
+    / 53 % / 41.0 mm -> 78.7 % / 57 % / 41.8 mm; 3 registrations gained, none lost). It was off (3.0) while it keyed on metres alone: on the real ETH David capture (a statue 4.3 units
     tall, carved at 0.03 units, finer relative to the body than 2 cm is for a person) it lost the raised left
     arm (P 0.84 -> 0.69); the body gate leaves David alone (relative spacing 0.57). docs/segment.md, "Above 2
     cm: the end trim"."""
@@ -156,10 +156,11 @@ class SegmentParams:
     voxelised at 2 cm has 7172-7422 nodes over its 18 poses (7408 in the T pose). The node spacing relative to
     the reference, measured on the body, is ``(reference_body_nodes / n) ** (1/3)`` with n the nodes of the
     largest component (3-D only), the same in any units (a COLMAP model is up to scale). The node count is the
-    measure because it is a volume: across the 18 poses of one synth subject its cube root varies by 0.3-0.6 %
-    (coefficient of variation; 4 % over the carves of one subject of the standard suite), where the largest
-    node depth (the distance transform) varies by 1.5-3 % (28 % on carves: contact poses fill it) and the
-    stature in voxels along the principal axis by 12 %. Between subjects it varies with their size and girth
+    measure because it is a volume: across the 18 poses of one synth subject (exact voxels) its cube root
+    varies by 0.3-0.6 % (coefficient of variation), where the largest node depth (the distance transform)
+    varies by 0.4-3 % and the stature in voxels along the principal axis by 12 %; over the 20 clean carves of
+    each standard-suite subject at 2 cm, 1.1-1.5 % against 7.5-9 % (the 99th percentile of depth: 2.3-5.3 %;
+    contact poses fill the hull) and 10-12 %. Between subjects it varies with their size and girth
     (standard suite at 2 cm: 0.85 for s1, 1.0 for s4, 1.1 for s2, 1.65 for the child s3). Used as
     ``reference_body_rule`` says. docs/segment.md, "Voxel size"."""
     reference_body_rule: str = "coarse"
