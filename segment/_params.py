@@ -134,10 +134,10 @@ class SegmentParams:
     10 / 6, the segmentation about twice as slow; on the standard suite carved at 1.5 cm registered 77 % -> 73 %
     (5 registrations lost: arms_at_sides s4, hands_clasped s3, hand_on_knee s1, leg_raised s4, noisy sit s3; 2
     gained: stand s3, leg_raised s1), joint median 24.9 -> 25.1 mm."""
-    reference_coarse_trim_factor: float = 2.0
+    reference_coarse_trim_factor: float = 3.0
     """Above ``reference_voxel_m`` (a coarser lattice), ``end_trim_factor`` is lowered to this
-    (``_spline.resolution_params``; at or below the reference nothing changes; set it to ``end_trim_factor`` or
-    more for off), and with ``reference_body_rule="coarse"`` (the default) only where the body is coarse in
+    (``_spline.resolution_params``; at or below the reference nothing changes; ``end_trim_factor`` (3) or more:
+    off, the default), and with ``reference_body_rule="coarse"`` (the default) only where the body is coarse in
     voxels too (``reference_body_nodes``). The end trim drops the trailing steps whose error exceeds
     ``max(end_trim_fraction x threshold, end_trim_factor x the chain's median step error)``; on a coarse
     lattice a step (0.5 N0 = 20 nodes) spans more of a limb's layers (2.5 of an arm's 8-voxel layers at 2.5
@@ -145,12 +145,14 @@ class SegmentParams:
     s3 at 2.5 cm: arms 0.90 -> 1.00). Exact voxels, the 24 open cases, six-chain test at trunk 0.87 / 0.90 /
     0.93 / 0.95, 3 -> 2 (with the body gate): aligned 2.5 cm 15 / 14 / 12 / 8 -> 14 / 14 / 12 / 8, 2.5 cm
     shifted (1, 1, 1) cm 8 / 7 / 6 / 4 -> 11 / 9 / 5 / 4, aligned 3 cm 9 / 9 / 7 / 4 -> 12 / 12 / 10 / 6; 2 cm
-    and below identical by construction. Standard suite carved at 2.5 cm (one grid phase), mirror-invariant
+    and below identical by construction. Standard suite carved at 2.5 cm at its own grid phase, mirror-invariant
     label accuracy / registered / joint median 81.0 % / 57 % / 39.2 mm -> 81.3 % / 63 % / 40.0 mm (strict 78.8 %
-    / 53 % / 41.0 mm -> 78.7 % / 57 % / 41.8 mm; 3 registrations gained, none lost). It was off (3.0) while it keyed on metres alone: on the real ETH David capture (a statue 4.3 units
-    tall, carved at 0.03 units, finer relative to the body than 2 cm is for a person) it lost the raised left
-    arm (P 0.84 -> 0.69); the body gate leaves David alone (relative spacing 0.57). docs/segment.md, "Above 2
-    cm: the end trim"."""
+    / 53 % / 41.0 mm -> 78.7 % / 57 % / 41.8 mm; 3 registrations gained, none lost), **but over its four grid
+    phases it loses**: 80.5 % / 62 % / 41.0 mm -> 80.1 % / 62 % / 41.6 mm (strict 77.6 % -> 77.3 %; 7
+    registrations gained, 7 lost). So it stays off (3.0). Keyed on metres alone it also lost the raised left arm
+    of the real ETH David capture (a statue 4.3 units tall carved at 0.03 units, finer relative to the body than
+    2 cm is for a person: P 0.84 -> 0.69); the body gate now leaves David alone (relative spacing 0.57), so
+    turning it on (2) for a coarse capture is safe there. docs/segment.md, "Above 2 cm: the end trim"."""
     reference_body_nodes: float = 7400.0
     """The body's size in voxels at ``reference_voxel_m``, as a node count: the default synth subject
     voxelised at 2 cm has 7172-7422 nodes over its 18 poses (7408 in the T pose). The node spacing relative to
@@ -165,10 +167,11 @@ class SegmentParams:
     ``reference_body_rule`` says. docs/segment.md, "Voxel size"."""
     reference_body_rule: str = "coarse"
     """What the body's relative spacing (``reference_body_nodes``) decides. ``"off"``: nothing (the rules key on
-    the node spacing in metres alone). ``"coarse"`` (default): the coarse end trim (``reference_coarse_trim_factor``)
-    applies only where the body's relative spacing is also above ``1 + reference_body_tol``; everything else
-    keys on metres, so at 2 cm and below this is the same as ``"off"`` by construction, and the real David
-    capture carved at 0.03 units (relative spacing 0.57) keeps its raised arm. ``"all"``: every rule keys on the
+    the node spacing in metres alone). ``"coarse"`` (default): the coarse end trim (``reference_coarse_trim_factor``, off by
+    default) applies only where the body's relative spacing is also above ``1 + reference_body_tol``; everything
+    else keys on metres, so this is the same as ``"off"`` at 2 cm and below by construction (and everywhere
+    while the trim is off), and with the trim on the real David capture carved at 0.03 units (relative spacing
+    0.57) keeps its raised arm. ``"all"``: every rule keys on the
     body, in place of ``spacing / reference_voxel_m``, so a body is segmented identically in metres,
     millimetres or any units (tests/segment/test_units.py). Opt-in, because it is not a net gain on synth bodies
     in metres: against ``"coarse"``, the 24 open cases at 1.44 cm (trunk 0.87 / 0.90 / 0.93 / 0.95) 20 / 20 /

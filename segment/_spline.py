@@ -319,17 +319,17 @@ def resolution_params(p: SegmentParams, spacing: float, n_nodes: int | None = No
       reference_voxel_m``, so that the step stays about the same share of a layer. Off by default: on the
       standard suite carved at 1.5 cm it lost 5 registrations and gained 2 (77 % -> 73 % registered).
 
-    * ``end_trim_factor``, above the reference only, when ``reference_coarse_trim_factor`` is below it (2 by
-      default) and, with ``reference_body_rule="coarse"`` (the default), only where the body is coarse in
+    * ``end_trim_factor``, above the reference only, when ``reference_coarse_trim_factor`` is below it (off by
+      default: 3) and, with ``reference_body_rule="coarse"`` (the default), only where the body is coarse in
       voxels too (``body_relative_spacing`` > 1: keyed on metres alone, the real David capture, 4.3 units tall
       and carved at 0.03 units, lost its raised arm; relative to his body that lattice is fine, 0.57): lowered
-      to ``reference_coarse_trim_factor``. The end
-      trim drops trailing steps whose error exceeds ``max(end_trim_fraction x threshold, end_trim_factor x
-      median step error)``; on a coarser lattice a step of 0.5 N0 spans more of a limb's layers (2.5 of an
-      arm's 8-voxel layers at 2.5 cm), and 3 x the chain's median step error kept the steps that had entered
-      the shoulder or the pelvis (reach_up s3 at 2.5 cm: arms 0.90 -> 1.00; the 24 open cases at trunk 0.87:
-      2.5 cm shifted 8 -> 11, 3 cm 8 -> 11, aligned 2.5 cm 14 -> 13; standard suite carved at 2.5 cm: 5
-      registrations gained, none lost).
+      to ``reference_coarse_trim_factor``. The end trim drops trailing steps whose error exceeds
+      ``max(end_trim_fraction x threshold, end_trim_factor x median step error)``; on a coarser lattice a step
+      of 0.5 N0 spans more of a limb's layers (2.5 of an arm's 8-voxel layers at 2.5 cm), and 3 x the chain's
+      median step error kept the steps that had entered the shoulder or the pelvis (reach_up s3 at 2.5 cm: arms
+      0.90 -> 1.00; the 24 open cases at trunk 0.87 with 2: 2.5 cm shifted 8 -> 11, 3 cm 9 -> 12, aligned 2.5
+      cm 15 -> 14; standard suite carved at 2.5 cm: 3 registrations gained and none lost at its own grid phase,
+      but over four grid phases label accuracy 80.5 -> 80.1 %, 7 gained and 7 lost, hence off).
 
     ``reference_body_rule="all"`` keys all of these on ``body_relative_spacing`` in place of ``spacing /
     reference_voxel_m`` (any units; opt-in: on synth bodies in metres it lost 3 of the 24 open cases at

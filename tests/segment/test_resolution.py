@@ -8,9 +8,10 @@ trunk kept a leg (star of subject 2). The shifted cases need ``reference_step_sc
 step in proportion to the node spacing), without which both legs stop short (subject 1) or one runs on. The
 strict xfails hold their figures (label:purity(size)). Above 2 cm (2.5 and 3 cm) ``reference_coarse_trim_factor`` 2
 lowers the end trim's bar from 3 to 2 x the chain's median step error: before it, an arm's or a leg's last steps
-into the shoulder or the pelvis were kept (the cases below marked "before"). By default it applies only where the
-body is coarse in voxels too (``reference_body_rule="coarse"``), as the bodies of these cases are; they set
-it explicitly all the same. tests/segment/test_units.py: the body rule in other units."""
+into the shoulder or the pelvis were kept (the cases below marked "before"). It is off by default (3: over the
+standard suite's four grid phases at 2.5 cm it loses), so these cases set it; it then applies only where the body
+is coarse in voxels too (``reference_body_rule="coarse"``), as the bodies of these cases are.
+tests/segment/test_units.py: the body rule in other units."""
 
 from dataclasses import replace
 
@@ -25,7 +26,7 @@ TRUNK_FLOOR = 0.87
 SHIFT = (0.01, 0.01, 0.01)
 ALIGNED = (0.0, 0.0, 0.0)
 STEP = SegmentParams(reference_step_scaling=True)  # the shifted cases (below)
-COARSE_TRIM = 2.0  # reference_coarse_trim_factor for the cases above 2 cm (the default, behind the body gate)
+COARSE_TRIM = 2.0  # reference_coarse_trim_factor for the cases above 2 cm (off by default: see its docstring)
 
 
 def _params(voxel_size_m, position_m):
@@ -93,8 +94,9 @@ def test_resolution_params_scale_below_the_reference_only():
     assert resolution_params(p, 0.02) is p
     assert resolution_params(p, 0.02 * (1 - 1e-9)) is p  # a spacing estimated from points at 2 cm
     assert resolution_params(p, 1.0) is p  # pixels, unit grids
-    assert resolution_params(p, 0.025) == p  # coarser, but no body measure: the body gate keeps the trim as it is
+    assert resolution_params(p, 0.025, 3800) == p  # coarser: the end trim's factor is lowered only when asked (off)
     c = replace(p, reference_coarse_trim_factor=COARSE_TRIM)
+    assert resolution_params(c, 0.025) is c  # no body measure: the body gate keeps the trim as it is
     coarse = resolution_params(c, 0.025, 3800)  # coarser (and so is the body): only the end trim's factor is lowered
     assert coarse == replace(c, end_trim_factor=COARSE_TRIM) and COARSE_TRIM < p.end_trim_factor
     assert resolution_params(replace(p, reference_coarse_trim_factor=p.end_trim_factor), 0.03).end_trim_factor == p.end_trim_factor
@@ -123,8 +125,9 @@ def test_before_the_coarse_end_trim_the_fixed_case_failed(shapes):
     idx, pts, lab = shapes.synth_body("reach_up", 0.025, 3)
     off = _table(segment_nodes(idx, pts, SegmentParams(reference_coarse_trim_factor=3.0)), lab)
     assert min(t[1] for t in off if t[0] in (3, 4)) < 0.95, off
-    on = _table(shapes.segment_body("reach_up", 0.025, 3, SegmentParams(reference_coarse_trim_factor=COARSE_TRIM)), lab)
+    seg = shapes.segment_body("reach_up", 0.025, 3, SegmentParams(reference_coarse_trim_factor=COARSE_TRIM))
+    on = _table(seg, lab)
     assert min(t[1] for t in on if t[0] in (3, 4)) >= 0.95, on
-    default = shapes.segment_body("reach_up", 0.025, 3)  # the default: the body gate lets the coarse trim on
-    assert default.info["resolution_scaled"]["end_trim_factor"] == COARSE_TRIM
-    assert default.info["resolution_body_relative_spacing"] > 1.0
+    # the body gate (reference_body_rule="coarse") lets the trim on: this body is coarse in voxels too
+    assert seg.info["resolution_scaled"]["end_trim_factor"] == COARSE_TRIM
+    assert seg.info["resolution_body_relative_spacing"] > 1.0

@@ -86,11 +86,12 @@ def test_body_rule_reference_and_its_tolerance():
     assert resolution_params(body, 1e-4, 7400 // 8) is body  # the coarse factor off
 
 
-def test_default_coarse_trim_needs_a_body_coarse_in_voxels():
-    # reference_body_rule="coarse" (default): above 2 cm in metres the end trim's factor is lowered (3 -> 2)
-    # only where the body is coarse in voxels too
-    p = SegmentParams()
-    assert p.reference_body_rule == "coarse" and p.reference_coarse_trim_factor < p.end_trim_factor
+def test_coarse_trim_needs_a_body_coarse_in_voxels():
+    # reference_body_rule="coarse" (default): above 2 cm in metres the end trim's factor is lowered (3 -> 2, off
+    # by default) only where the body is coarse in voxels too
+    assert SegmentParams().reference_coarse_trim_factor >= SegmentParams().end_trim_factor  # off by default
+    p = SegmentParams(reference_coarse_trim_factor=2.0)
+    assert p.reference_body_rule == "coarse"
     assert resolution_params(p, 0.025, 3800).end_trim_factor == p.reference_coarse_trim_factor  # default body
     assert resolution_params(p, 0.03, 40186) is p  # ETH David carved at 0.03 units: relative spacing 0.57
     assert resolution_params(p, 0.025, None) is p  # no body measure: not applied
