@@ -178,7 +178,7 @@ class SegmentParams:
     14 / 9 -> 17 / 17 / 12 / 6 (subject 2's arms keep the shoulder at a threshold x 0.80 in place of x 0.72);
     standard suite carved at 1.5 cm (with the coarse trim off), label accuracy / registered / joint median 83.5 % /
     76 % / 24.8 mm -> 83.3 % / 74 % / 25.6 mm; at 2 cm, where subjects other than the default are scaled too, four grid phases
-    84.09 % / 74.7 % / 28.1 mm -> 84.08 % / 76.2 % / 27.9 mm and held out 84.75 % / 76.7 % / 26.1 mm ->
+    84.09 % / 74.7 % / 28.1 mm -> 84.15 % / 76.2 % / 27.9 mm and held out 84.75 % / 76.7 % / 26.1 mm ->
     84.73 % / 80.0 % / 27.0 mm (strict scores); the David capture registers (P 0.84 -> 0.90) but its hanging
     right hand goes to the right leg."""
     reference_body_tol: float = 0.03
