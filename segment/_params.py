@@ -921,7 +921,8 @@ class SegmentParams:
     # --- end graph (paper Section 2.3) -----------------------------------------
     end_distance_m: float = 0.10
     """Join two chain ends whose end caps are closer than this in 3-D (distance less both thicknesses; metres,
-    for pixels in the points' units)."""
+    for pixels in the points' units). With ``reference_body_rule="all"``, metres as the body measures them
+    (``reference_voxel_m`` x the body's relative spacing a voxel), so the same join in any units."""
     end_distance_voxels: float = 4.0
     """... or closer than this many node spacings, whichever is larger."""
     end_sigma_fraction: float = 0.5

@@ -1164,7 +1164,9 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
     The gap between two ends of different segments is their 3-D distance less
     the two chains' thicknesses there (``thickness_m`` at that end): the
     distance between the end caps' surfaces. Ends with a gap below
-    ``max(end_distance_m, end_distance_voxels * spacing)`` are joined, with
+    ``max(end_distance_m, end_distance_voxels * spacing)`` are joined (with
+    ``reference_body_rule="all"`` ``end_distance_m`` is taken relative to the
+    body: ``end_distance_units``), with
     probability ``exp(-(gap / sigma)^2 / 2)``, ``sigma = end_sigma_fraction *
     threshold``. The eigenspace distance (scaled by sqrt(n)) is recorded beside
     it.
@@ -1194,7 +1196,7 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
     EndGraph
     """
     p = params or SegmentParams()
-    thr = max(p.end_distance_m, p.end_distance_voxels * spacing)
+    thr = max(end_distance_units(p, spacing, n_nodes, _dims(segments, points_world)), p.end_distance_voxels * spacing)
     sigma = p.end_sigma_fraction * thr
     ends = [(s.segment_id, e) for s in segments for e in (0, 1)]
 
@@ -1222,6 +1224,32 @@ def build_end_graph(segments, n_nodes: int, spacing: float, params: SegmentParam
                              sigma, radius)
     conns.sort(key=lambda c: -c.probability)
     return EndGraph(tuple(conns), tuple(s.seg_type == 2 for s in segments))
+
+
+def end_distance_units(p: SegmentParams, spacing: float, n_nodes: int | None, dims: int | None = 3) -> float:
+    """``end_distance_m`` in the points' units.
+
+    The metric rules (``reference_body_rule`` ``"off"`` or ``"coarse"``): ``end_distance_m`` as given (metres;
+    for pixels the points' units). With ``"all"`` the body says what a metre is: the reference body at the
+    reference spacing (``reference_body_nodes`` nodes of ``reference_voxel_m``), so the threshold is
+    ``end_distance_m / (reference_voxel_m * body_relative_spacing)`` node spacings, the same join in any
+    units. 3-D voxels only (``dims`` 3); else, or without a node count, as given.
+    """
+    if p.reference_body_rule != "all" or dims != 3 or not p.reference_voxel_m > 0 or not spacing > 0:
+        return float(p.end_distance_m)
+    f = body_relative_spacing(p, n_nodes)
+    if f is None:
+        return float(p.end_distance_m)
+    return float(p.end_distance_m / (p.reference_voxel_m * f) * spacing)
+
+
+def _dims(segments, points_world) -> int | None:
+    """The dimension of the nodes' points (3 for voxels, 2 for pixels), or None when nothing says."""
+    if points_world is not None:
+        return int(np.asarray(points_world).shape[1])
+    for s in segments:
+        return int(np.asarray(s.curve_world).shape[1])
+    return None
 
 
 def _side_joins(segments, conns, pts, n_nodes, spacing, p: SegmentParams, thr, sigma, radius) -> list:

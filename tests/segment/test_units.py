@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from segment import SegmentParams, segment_nodes
+from segment._segment import end_distance_units
 from segment._spline import body_relative_spacing, relative_spacing, resolution_params
 
 BODY = SegmentParams(reference_body_rule="all")  # reference_body_nodes: the default subject at 2 cm (7400)
@@ -50,14 +51,29 @@ def test_body_rule_segments_identically_in_any_units(shapes, voxel_size_m, param
         _same(metres, other)
 
 
-@pytest.mark.xfail(strict=True, reason="the end graph joins chain ends closer than end_distance_m = 0.10 (metres, "
-                                       "segment/_segment.py build_end_graph), which is not rescaled to the units")
 def test_body_rule_end_graph_in_other_units(shapes):
-    # at 0.01 of a metre 0.10 units is 500 voxels of 2.5 cm: every pair of ends is joined
+    # end_distance_m (0.10) taken as metres at 0.01 of a metre would be 500 voxels of 2.5 cm, every pair of ends
+    # joined; the body rule takes it relative to the body (segment.end_distance_units), so the joins are the same
     idx, pts, _ = shapes.synth_body("t_pose", 0.025, None)
     a = segment_nodes(idx, pts, BODY).end_graph.connections
-    b = segment_nodes(idx, 0.01 * pts, BODY).end_graph.connections
-    assert [(c.a, c.b) for c in a] == [(c.a, c.b) for c in b]
+    assert a  # the limbs meet the trunk
+    for s in UNITS:
+        b = segment_nodes(idx, s * pts, BODY).end_graph.connections
+        assert [(c.a, c.b) for c in a] == [(c.a, c.b) for c in b], s
+        assert np.allclose([c.probability for c in a], [c.probability for c in b], rtol=1e-6, atol=1e-9), s
+        assert np.allclose([c.gap_world_m for c in a], [c.gap_world_m / s for c in b], rtol=1e-6, atol=1e-12), s
+
+
+def test_end_distance_in_units():
+    # the default body (7400 nodes) at 2 cm: 0.10 m in metres, 100 in millimetres; the metric rules as given
+    p = SegmentParams()
+    assert end_distance_units(BODY, 0.02, 7400) == pytest.approx(0.10)
+    assert end_distance_units(BODY, 20.0, 7400) == pytest.approx(100.0)
+    assert end_distance_units(BODY, 0.02, 7400, dims=2) == p.end_distance_m  # pixels: as given
+    assert end_distance_units(p, 20.0, 7400) == p.end_distance_m  # the metric rule: as given, whatever the units
+    # a body 8 times the reference's node count (twice as fine in voxels): a metre is twice as many voxels
+    assert end_distance_units(BODY, 0.01, 8 * 7400) == pytest.approx(0.10)
+    assert end_distance_units(BODY, 0.02, 8 * 7400) == pytest.approx(0.20)
 
 
 def test_metric_rule_depends_on_the_units():
