@@ -258,10 +258,15 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         info["trimmed_chains"] = _trim_splitting_chains(
             W, segid, site, types, n_grown, max(p.n0, p.min_segment_fraction * n), p.trim_max_fraction,
             p.trim_step_fraction, p.trim_touch_fraction)
+    cut_back: list = []
     if p.runon_cut:
         # a limb chain that ran on into a thicker part (off an aligned lattice: a leg up the pelvis), cut back
         before = (segid.copy(), site.copy()) if p.crotch_keep else None
         info["runon_cut"] = cut_run_on_chains(idx, W, segid, site, types, n_grown, p)
+        # the legs Z cut back by junction_gate_min_cut of their nodes or more, by their kept nodes (ids change
+        # when chains merge): S's end gate reads them as O finds them (junction_gate_as_grown)
+        cut_back = [np.flatnonzero(segid == c) for c, _, g in info["runon_cut"]
+                    if g >= p.junction_gate_min_cut * (g + np.sum(segid == c))]
         if before is not None:
             # a leg cut at the crotch beside its partner (not run on into the pelvis) keeps its nodes (AB)
             info["crotch_keep"] = keep_crotch_cuts(idx, W, *before, segid, site, info["runon_cut"], n_grown, p)
@@ -348,12 +353,18 @@ def _segment_nodes(node_index, points_world, p, progress, spacing, embedding) ->
         if p.neck_cut:
             # a head run on past its neck into the shoulders, cut back where the body widens (AC)
             info["neck_cut"] = cut_necks(idx, W, segid, site, types, n_grown, depth, p)
+        before_fork = None
+        if p.junction_gate_as_grown:
+            # S's end gate reads the legs Z cut as O found them (segment/_solids.py)
+            cut = [int(np.bincount(segid[v][segid[v] >= 0]).argmax()) for v in cut_back if np.any(segid[v] >= 0)]
+            before_fork = np.where(np.isin(segid, cut), segid, -1)
         if p.fork_chains:
             # the leg chains past the crotch into their own tube (departure O)
             info["fork_chains"] = continue_forks(idx, W, segid, site, types, n_grown, depth, p)
         if p.junction_solids:
             # each voxel near a limb's junction to the solid (limb tube or trunk) it lies deepest in (S)
-            info["junction_solids"] = redecide_junctions(idx, W, segid, site, types, n_grown, depth, p)
+            info["junction_solids"] = redecide_junctions(idx, W, segid, site, types, n_grown, depth, p,
+                                                         before_fork)
         if p.upper_arm_claim:
             # the rind of a pressed upper arm left in the trunk, back to the arm's chain (segment/_upperarm.py)
             info["upper_arm_claim"] = claim_pressed_upper_arms(idx, W, segid, site, types, n_grown, depth, p)

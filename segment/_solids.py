@@ -132,7 +132,8 @@ def crease_plane(s: np.ndarray, q1: np.ndarray, q2: np.ndarray, perp: np.ndarray
 
 
 def redecide_junctions(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: np.ndarray, types,
-                       n_grown: int, depth: np.ndarray, p: SegmentParams) -> list:
+                       n_grown: int, depth: np.ndarray, p: SegmentParams, gate_segid: np.ndarray | None = None
+                       ) -> list:
     """Give each voxel near a limb chain's attached end to the solid (limb tube or trunk) it lies deepest in.
 
     Parameters
@@ -150,6 +151,9 @@ def redecide_junctions(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, sit
     depth : (n,) float
         Body depth of each node (node spacings, 1 at the surface).
     p : SegmentParams
+    gate_segid : (n,) int64, optional
+        The segment ids before departure O continued the fork chains: where given, the end gate
+        (``junction_max_end_excess``) reads each chain's end there (its nodes in ascending site value).
 
     Returns
     -------
@@ -181,9 +185,15 @@ def redecide_junctions(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, sit
         R = t["R"]
         if t["widening"] < p.junction_min_widening:
             continue  # not a neck: the limb tapers towards its free end
-        pe = _frame(X, t, t["end"])[3]
-        if np.percentile(depth[t["end"]] - (R - pe), 90) > p.junction_max_end_excess:
+        tg = t
+        if gate_segid is not None:
+            g = np.flatnonzero(gate_segid == c)
+            if 20 <= g.size < order.size:
+                tg = _limb_tube(X, depth, g[np.argsort(site[g], kind="stable")], p) or t
+        pe = _frame(X, tg, tg["end"])[3]
+        if np.percentile(depth[tg["end"]] - (tg["R"] - pe), 90) > p.junction_max_end_excess:
             continue  # its end already lies in the trunk's solid
+
         cand = np.flatnonzero(tnodes | (segid == c))
         cand = cand[np.linalg.norm(X[cand] - t["end_point"], axis=1) <= p.junction_zone * R]
         s, q1, q2, perp = _frame(X, t, cand)
