@@ -847,15 +847,18 @@ class SegmentParams:
     junction_reach: float = 1.0
     """... ``"crease"`` model: sectors that do not widen within this many radii past the end are left out of
     the crease plane's fit."""
-    junction_gate_as_grown: bool = True
+    junction_gate_as_grown: bool = False
     """S's end gate (``junction_max_end_excess``) reads the end of a leg Z cut back (``runon_cut``, by at least
     ``junction_gate_min_cut`` of its nodes) as O found it, not as O left it. Z's cut leaves the leg's end at the
     crotch; O then continues it up the thigh's wedge beside the pelvis, where the body is deeper than the chain's
     *local* tube (the thigh narrows there), so read after O the gate measured 1.10 (node spacings, 90th
     percentile) and S skipped every leg O continued; read on the cut chain, 0.32-0.33. Body shifted (1, 1, 1) cm,
-    subject 2: a_pose trunk 0.946 -> 0.958, reach_up 0.945 -> 0.953 (legs 0.999 -> 0.983-0.984), both now passing
-    the six-chain test; the seven lattices of ``bench_segment.py --lattices`` otherwise as before. Runs after
-    the core (register's input is unchanged: end to end identical)."""
+    subject 2: a_pose trunk 0.946 -> 0.958, reach_up 0.945 -> 0.953 (legs 0.999 -> 0.983-0.984), both then
+    passing the six-chain test (``bench_segment.py --lattices`` at trunk 0.95: 13 -> 15 on that lattice). Off:
+    at (1.7, 0.4, 1.1) cm it costs reach_up s2 its leg (0.978 -> 0.941: Z cut a real run-on there, 228 nodes,
+    and S then takes 38 pelvis voxels), 13 / 12 / 11 -> 12 / 11 / 10 passing at trunk 0.87 / 0.90 / 0.93; other
+    lattices as before. Runs after the core (register's input): end to end identical (standard suite at four
+    grid phases 84.1 % / 75 %, held out 84.7 % / 77 %), so not a gain there either."""
     junction_gate_min_cut: float = 0.06
     """... a leg counts as cut back when Z gave back at least this share of its nodes (subject 2 shifted: a_pose,
     reach_up 0.106-0.108; t_pose 0.041). A cut of a few per cent leaves a leg that had already reached the hip

@@ -3,7 +3,7 @@
 Off the aligned lattice Z (``runon_cut``) cuts subject 2's legs at the crotch (91-93 nodes a leg); O
 (``fork_chains``) continues them up the thigh's wedge, and S (``junction_solids``) must then re-decide their
 junction. Read after O, S's end gate (``junction_max_end_excess``) found the continued end deeper than the chain's
-local tube and skipped both legs; ``junction_gate_as_grown`` reads the gate on the chain O was given.
+local tube and skipped both legs; ``junction_gate_as_grown`` (opt-in) reads the gate on the chain O was given.
 """
 
 from dataclasses import replace
@@ -14,6 +14,7 @@ import pytest
 from segment import SegmentParams
 
 OFF = (0.01, 0.01, 0.01)
+GATE = SegmentParams(junction_gate_as_grown=True)
 
 
 def _parts(seg, lab):
@@ -28,8 +29,8 @@ def _parts(seg, lab):
 @pytest.mark.parametrize("pose", ["a_pose", "reach_up"])
 def test_a_leg_cut_back_by_z_is_re_decided_by_solids(shapes, pose):
     _, _, lab = shapes.synth_body(pose, 0.02, 2, OFF)
-    on = shapes.segment_body(pose, 0.02, 2, None, OFF)
-    off = shapes.segment_body(pose, 0.02, 2, replace(SegmentParams(), junction_gate_as_grown=False), OFF)
+    on = shapes.segment_body(pose, 0.02, 2, GATE, OFF)
+    off = shapes.segment_body(pose, 0.02, 2, None, OFF)
     # Z cut both legs back by more than junction_gate_min_cut of their nodes
     cuts = on.info["runon_cut"]
     assert len(cuts) == 2 and all(g >= 80 for _, _, g in cuts), cuts
@@ -54,10 +55,10 @@ def test_a_small_cut_leaves_a_leg_that_reached_the_hip_as_it_was(shapes):
     # aligned a_pose, subject 3: Z gives back 26 of 784 nodes a leg (0.033 < junction_gate_min_cut): the leg
     # already reached the hip joint and S, had it run, would take 28 pelvis voxels a leg (0.953 -> 0.922)
     _, _, lab = shapes.synth_body("a_pose", 0.02, 3)
-    on = shapes.segment_body("a_pose", 0.02, 3)
+    on = shapes.segment_body("a_pose", 0.02, 3, GATE)
     assert len(on.info["runon_cut"]) == 2 and all(g < 40 for _, _, g in on.info["runon_cut"])
-    off = shapes.segment_body("a_pose", 0.02, 3, replace(SegmentParams(), junction_gate_as_grown=False))
+    off = shapes.segment_body("a_pose", 0.02, 3)
     assert np.array_equal(on.segment_id, off.segment_id)
-    every = shapes.segment_body("a_pose", 0.02, 3, replace(SegmentParams(), junction_gate_min_cut=0.0))
+    every = shapes.segment_body("a_pose", 0.02, 3, replace(GATE, junction_gate_min_cut=0.0))
     legs = [q[1] for q in _parts(every, lab) if q[0] in (5, 6)]
     assert min(legs) < 0.95 <= min(q[1] for q in _parts(on, lab) if q[0] in (5, 6))
