@@ -629,6 +629,19 @@ class SegmentParams:
     -0.10/-0.14). Standard suite, both gates, Z on against Z off, mean over four carve grid phases 84.09 / 74.7
     against 84.01 / 74.7 (without the gates 84.04 / 74.4); held out 84.75 / 76.7 against 84.76 / 76.7 (without
     84.62 / 75.0)."""
+    runon_tube_tilt: float = 0.0
+    """... where the limb runs up at a slant (a spread leg), the kept tube's radius (``runon_tube_radii``) is
+    divided by the z component of the limb's axis to this power (at most ``runon_tube_tilt_max`` times); 0: off.
+    A spread leg meets the pelvis obliquely and its top beside it lies farther off its axis: held-out a_pose s7
+    (axis z 0.68 / 0.59, both legs cut) 0.891 -> 0.915 strict label accuracy at 1.0 (Z off 0.916; joint median
+    66.7 -> 18.5 mm); held out 84.75 -> 84.79 %, standard suite at the four carve grid phases 85.42 / 83.26 /
+    84.74 / 82.92 -> 85.43 / 83.26 / 84.75 / 82.93 % (registrations equal; no other case > 1 point). Off: on exact
+    voxels shifted (1, 1, 1) cm, subject 2's a_pose and reach_up legs (axis z 0.965) keep 7 more nodes, O's end
+    gate then reads 0.86 > ``fork_max_end_excess`` and O is skipped: trunk 0.946 / 0.945 -> 0.908 / 0.902
+    (``bench_segment.py --lattices`` 18 / 18 / 17 / 13 -> 18 / 18 / 15 / 13 on that lattice, the others equal).
+    ``runon_tube_tilt`` 2 / 3 move the same two cases either way (O's gate is at its edge there)."""
+    runon_tube_tilt_max: float = 1.5
+    """... the tilt widens the kept tube by at most this factor."""
     # --- a leg cut back at the crotch beside its partner keeps its nodes (segment/_crotch.py, departure AB) ---
     crotch_keep: bool = False
     """Undo departure Z's cut of a chain whose wide bins past the cut are shared with another grown chain (the
@@ -984,6 +997,10 @@ class SegmentParams:
                 f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_axis_bins}, {self.runon_tube_radii}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}, {self.runon_min_rise}, {self.runon_min_free_contact}"
             )
+        if not (self.runon_tube_tilt >= 0 and self.runon_tube_tilt_max >= 1 and 0 <= self.junction_gate_min_cut <= 1):
+            raise EigenbodyError(f"SegmentParams.runon_tube_tilt >= 0, runon_tube_tilt_max >= 1, junction_gate_min_cut in "
+                                 f"[0, 1]: got {self.runon_tube_tilt}, {self.runon_tube_tilt_max}, "
+                                 f"{self.junction_gate_min_cut}")
         if not (0 < self.neck_max_ratio <= 1 and self.neck_widen > 1 and 0 <= self.neck_min_cover <= self.neck_max_cover <= 1
                 and self.neck_min_bins >= 1):
             raise EigenbodyError(f"SegmentParams.neck_*: expected neck_max_ratio in (0, 1], neck_widen > 1, 0 <= neck_min_cover "

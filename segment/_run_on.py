@@ -202,8 +202,13 @@ def cut_run_on_chains(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site
         r = X[past] - cents[k_cut - 1]
         along = r @ u
         perp = np.linalg.norm(r - np.outer(along, u), axis=1)
+        tube = p.runon_tube_radii
+        if p.runon_tube_tilt > 0 and u[2] > 0:
+            # a limb running up at a slant (a spread leg) meets the trunk obliquely: its top beside the pelvis
+            # lies farther off its axis (held-out a_pose s7, axis z +0.68 / +0.59)
+            tube = tube * min(float(u[2]) ** -p.runon_tube_tilt, p.runon_tube_tilt_max)
         kp = (along <= float((p0 - cents[k_cut - 1]) @ u) + p.runon_keep_radii * radius) \
-            & (perp <= p.runon_tube_radii * radius)
+            & (perp <= tube * radius)
         keep = np.concatenate([order[:b0], past[kp]])
         # what the cut divides from the limb goes too: the limb is the piece holding most of the chain's nodes
         # before the cut (not the piece of the chain's first node, which may be a stray node: a_pose s1 and
