@@ -126,7 +126,7 @@ def continue_forks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: n
         gains = {}
         for me, other in ((i, j), (j, i)):
             t, u = tubes[me], tubes[other]
-            if np.percentile(t["end_excess"], 90) > p.fork_max_end_excess:
+            if np.percentile(t["end_excess"], p.fork_end_percentile) > p.fork_max_end_excess:
                 continue
             cand = free0[open_[free0]]
             R = t["radius"]

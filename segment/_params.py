@@ -796,6 +796,10 @@ class SegmentParams:
     fork_max_end_excess: float = 0.85
     """... a chain whose own end zone is already deeper than its tube (90th percentile of the excess above
     this, node spacings: it has reached the pelvis) is not continued."""
+    fork_end_percentile: float = 90.0
+    """... the percentile of the end zone's excess that ``fork_max_end_excess`` bounds (90: the gate as measured).
+    An opt-in knob for a sturdier gate (round 2 of the thigh study, /work/notes/thigh_doc.md): see
+    ``segment/_fork.py``, ``continue_forks``, for the figures."""
     junction_solids: bool = True
     """Re-decide the voxels near each limb chain's attached end by solids: each goes to the limb's tube or to
     the trunk, whichever it lies deeper in (synth's truth: the solid a point lies deepest in), so the legs
@@ -997,6 +1001,9 @@ class SegmentParams:
                 f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_axis_bins}, {self.runon_tube_radii}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}, {self.runon_min_rise}, {self.runon_min_free_contact}"
             )
+        if not 0 < self.fork_end_percentile <= 100:
+            raise EigenbodyError(f"SegmentParams.fork_end_percentile: expected a percentile in (0, 100], got "
+                                 f"{self.fork_end_percentile}")
         if not (self.runon_tube_tilt >= 0 and self.runon_tube_tilt_max >= 1 and 0 <= self.junction_gate_min_cut <= 1):
             raise EigenbodyError(f"SegmentParams.runon_tube_tilt >= 0, runon_tube_tilt_max >= 1, junction_gate_min_cut in "
                                  f"[0, 1]: got {self.runon_tube_tilt}, {self.runon_tube_tilt_max}, "

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from capture import EigenbodyError
 from segment import SegmentParams
 from segment._fork import find_forks
 from segment._segment import _node_depth
@@ -79,3 +80,20 @@ def test_open_pose_trunk_is_purer_with_forks(shapes, pose):
     assert sorted(on) == [1, 2, 3, 4, 5, 6], on
     assert all(on[part][1] >= 0.95 for part in (2, 3, 4, 5, 6)), on
     assert on[1][1] >= 0.93 > off[1][1], (on, off)
+
+
+def test_the_end_gate_reads_the_percentile_asked_for(shapes):
+    # t_pose, random subject 2, without Z: the legs' end zones reach the pelvis in their top tenth (90th
+    # percentile of the excess 1.43 node spacings: the gate shuts), while most of the zone is still the thigh
+    # (its median below fork_max_end_excess): read at the median, the same gate lets O continue both legs.
+    no_z = dict(runon_cut=False, junction_solids=False, fork_chains=True)
+    p90 = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(**no_z))
+    p50 = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(fork_end_percentile=50.0, **no_z))
+    assert p90.info["fork_chains"] == []
+    assert len(p50.info["fork_chains"]) == 2 and all(f[2] > 0 for f in p50.info["fork_chains"]), p50.info
+
+
+@pytest.mark.parametrize("value", [0.0, -5.0, 100.5])
+def test_a_bad_end_percentile_is_refused(value):
+    with pytest.raises(EigenbodyError, match="fork_end_percentile"):
+        SegmentParams(fork_end_percentile=value)
