@@ -103,8 +103,9 @@ def continue_forks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: n
     ``fork_max_excess`` node spacings deeper than the tube (deeper: another
     solid, the pelvis); the nodes taken are those connected to the chain
     through such nodes. A chain whose own end zone is already deeper than its
-    tube (90th percentile of the excess above ``fork_max_end_excess``: it has
-    reached the pelvis) is not continued. Site values continue the chain's
+    tube (the ``fork_end_percentile`` 75th percentile of the excess above
+    ``fork_end_excess_scale`` x ``fork_max_end_excess``, 0.65 node spacings:
+    it has reached the pelvis) is not continued. Site values continue the chain's
     at its own rate along the axis. Modifies ``segid`` and ``site`` in place.
 
     Returns
@@ -126,7 +127,7 @@ def continue_forks(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, site: n
         gains = {}
         for me, other in ((i, j), (j, i)):
             t, u = tubes[me], tubes[other]
-            if np.percentile(t["end_excess"], p.fork_end_percentile) > p.fork_max_end_excess:
+            if np.percentile(t["end_excess"], p.fork_end_percentile) > p.fork_end_excess_scale * p.fork_max_end_excess:
                 continue
             cand = free0[open_[free0]]
             R = t["radius"]

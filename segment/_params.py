@@ -629,17 +629,18 @@ class SegmentParams:
     -0.10/-0.14). Standard suite, both gates, Z on against Z off, mean over four carve grid phases 84.09 / 74.7
     against 84.01 / 74.7 (without the gates 84.04 / 74.4); held out 84.75 / 76.7 against 84.76 / 76.7 (without
     84.62 / 75.0)."""
-    runon_tube_tilt: float = 0.0
+    runon_tube_tilt: float = 1.0
     """... where the limb runs up at a slant (a spread leg), the kept tube's radius (``runon_tube_radii``) is
     divided by the z component of the limb's axis to this power (at most ``runon_tube_tilt_max`` times); 0: off.
     A spread leg meets the pelvis obliquely and its top beside it lies farther off its axis: held-out a_pose s7
     (axis z 0.68 / 0.59, both legs cut) 0.891 -> 0.915 strict label accuracy at 1.0 (Z off 0.916; joint median
     66.7 -> 18.5 mm); held out 84.75 -> 84.79 %, standard suite at the four carve grid phases 85.42 / 83.26 /
-    84.74 / 82.92 -> 85.43 / 83.26 / 84.75 / 82.93 % (registrations equal; no other case > 1 point). Off: on exact
-    voxels shifted (1, 1, 1) cm, subject 2's a_pose and reach_up legs (axis z 0.965) keep 7 more nodes, O's end
-    gate then reads 0.86 > ``fork_max_end_excess`` and O is skipped: trunk 0.946 / 0.945 -> 0.908 / 0.902
-    (``bench_segment.py --lattices`` 18 / 18 / 17 / 13 -> 18 / 18 / 15 / 13 on that lattice, the others equal).
-    ``runon_tube_tilt`` 2 / 3 move the same two cases either way (O's gate is at its edge there)."""
+    84.74 / 82.92 -> 85.43 / 83.26 / 84.75 / 82.93 % (registrations equal; no other case > 1 point). On since
+    O's end gate reads the 75th percentile (``fork_end_percentile``): with the 90th, on exact voxels shifted (1, 1,
+    1) cm subject 2's a_pose and reach_up legs (axis z 0.965) keep 7 more nodes, that gate reads 0.66 -> 0.86 >
+    0.85 and O is skipped (trunk 0.946 / 0.945 -> 0.908 / 0.902; ``bench_segment.py --lattices`` 18 / 18 / 17 /
+    13 -> 18 / 18 / 15 / 13 there); the 75th reads 0.51 -> 0.55 < 0.65 and O continues them (trunk 0.954 /
+    0.950; 18 / 18 / 18 / 15). ``runon_tube_tilt`` 2 / 3 moved the same two cases either way under the 90th."""
     runon_tube_tilt_max: float = 1.5
     """... the tilt widens the kept tube by at most this factor."""
     # --- a leg cut back at the crotch beside its partner keeps its nodes (segment/_crotch.py, departure AB) ---
@@ -796,10 +797,24 @@ class SegmentParams:
     fork_max_end_excess: float = 0.85
     """... a chain whose own end zone is already deeper than its tube (90th percentile of the excess above
     this, node spacings: it has reached the pelvis) is not continued."""
-    fork_end_percentile: float = 90.0
-    """... the percentile of the end zone's excess that ``fork_max_end_excess`` bounds (90: the gate as measured).
-    An opt-in knob for a sturdier gate (round 2 of the thigh study, /work/notes/thigh_doc.md): see
-    ``segment/_fork.py``, ``continue_forks``, for the figures."""
+    fork_end_percentile: float = 75.0
+    """... O's end gate reads this percentile of the end zone's excess, against ``fork_end_excess_scale`` x
+    ``fork_max_end_excess`` (75 and 0.765 x 0.85 = 0.65 node spacings; before: the 90th against 0.85). Why: the
+    90th percentile rests on the zone's deepest tenth, a few nodes: a 1.5-radius tube widened by
+    ``runon_tube_tilt`` keeps 7 more nodes on subject 2's Z-cut legs (exact voxels shifted (1, 1, 1) cm) and
+    moves it 0.66 -> 0.86 across the gate, the 75th 0.51 -> 0.55 (largest move over the 306 fork chains of the
+    seven lattices of ``bench_segment.py --lattices``: 0.21 against 0.05). Neither (nor a median, a mean, a
+    median over slabs or the end zone's radius over the tube's) separates the chains O's continuation helps from
+    those it harms with a margin: on those 306 chains 21 that gain (leg - trunk voxels taken >= 20) lie above
+    the lowest that loses at p90, 22 at p75 (/work/notes/thigh_gate_stats.png). ``bench_segment.py --lattices``
+    passing at trunk 0.87 / 0.90 / 0.93 / 0.95, with ``runon_tube_tilt`` 1 (on with this gate), summed over the
+    seven lattices: 122 / 118 / 102 / 70 -> 122 / 119 / 104 / 77 (aligned 2 cm unchanged; the only loss aligned
+    1.44 cm 9 -> 8 at 0.95). The gate alone (tilt off): 122 / 118 / 102 / 70 -> 121 / 118 / 103 / 74 (shifted
+    (0.5, 1.3, 0.7) cm 16 -> 15 at 0.87). O runs after ``Segmentation.core``, so end to end only the tilt counts
+    (``runon_tube_tilt``). 90 / 1.0: the gate as before."""
+    fork_end_excess_scale: float = 0.765
+    """... the end gate's bound as a multiple of ``fork_max_end_excess`` (so that it follows that field's
+    resolution scaling, ``reference_voxel_m``); 0.765 x 0.85 = 0.65 node spacings at 2 cm."""
     junction_solids: bool = True
     """Re-decide the voxels near each limb chain's attached end by solids: each goes to the limb's tube or to
     the trunk, whichever it lies deeper in (synth's truth: the solid a point lies deepest in), so the legs
@@ -1001,9 +1016,10 @@ class SegmentParams:
                 f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_axis_bins}, {self.runon_tube_radii}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}, {self.runon_min_rise}, {self.runon_min_free_contact}"
             )
-        if not 0 < self.fork_end_percentile <= 100:
-            raise EigenbodyError(f"SegmentParams.fork_end_percentile: expected a percentile in (0, 100], got "
-                                 f"{self.fork_end_percentile}")
+        if not (0 < self.fork_end_percentile <= 100 and self.fork_end_excess_scale > 0):
+            raise EigenbodyError(f"SegmentParams.fork_end_percentile: expected a percentile in (0, 100] and "
+                                 f"fork_end_excess_scale > 0, got {self.fork_end_percentile}, "
+                                 f"{self.fork_end_excess_scale}")
         if not (self.runon_tube_tilt >= 0 and self.runon_tube_tilt_max >= 1 and 0 <= self.junction_gate_min_cut <= 1):
             raise EigenbodyError(f"SegmentParams.runon_tube_tilt >= 0, runon_tube_tilt_max >= 1, junction_gate_min_cut in "
                                  f"[0, 1]: got {self.runon_tube_tilt}, {self.runon_tube_tilt_max}, "

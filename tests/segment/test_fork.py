@@ -84,16 +84,16 @@ def test_open_pose_trunk_is_purer_with_forks(shapes, pose):
 
 def test_the_end_gate_reads_the_percentile_asked_for(shapes):
     # t_pose, random subject 2, without Z: the legs' end zones reach the pelvis in their top tenth (90th
-    # percentile of the excess 1.43 node spacings: the gate shuts), while most of the zone is still the thigh
-    # (its median below fork_max_end_excess): read at the median, the same gate lets O continue both legs.
-    no_z = dict(runon_cut=False, junction_solids=False, fork_chains=True)
-    p90 = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(**no_z))
+    # percentile of the excess 1.43 node spacings: a gate at 0.85 shuts), while most of the zone is still the
+    # thigh (its median below 0.85): read at the median, the same bound lets O continue both legs.
+    no_z = dict(runon_cut=False, junction_solids=False, fork_chains=True, fork_end_excess_scale=1.0)
+    p90 = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(fork_end_percentile=90.0, **no_z))
     p50 = shapes.segment_body("t_pose", 0.02, 2, params=SegmentParams(fork_end_percentile=50.0, **no_z))
     assert p90.info["fork_chains"] == []
     assert len(p50.info["fork_chains"]) == 2 and all(f[2] > 0 for f in p50.info["fork_chains"]), p50.info
 
 
-@pytest.mark.parametrize("value", [0.0, -5.0, 100.5])
-def test_a_bad_end_percentile_is_refused(value):
+@pytest.mark.parametrize(("field", "value"), [("fork_end_percentile", 0.0), ("fork_end_percentile", 100.5), ("fork_end_excess_scale", 0.0)])
+def test_a_bad_end_percentile_is_refused(field, value):
     with pytest.raises(EigenbodyError, match="fork_end_percentile"):
-        SegmentParams(fork_end_percentile=value)
+        SegmentParams(**{field: value})

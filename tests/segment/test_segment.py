@@ -131,10 +131,6 @@ _OFF_LATTICE_FAILS = {  # departure Z (runon_cut, on since session 9) cuts back 
                  "trunk 1:0.95(2925): holds {'arm4': 59, 'leg5': 32}",
     ("run", 3): "trunk 1:0.78(3688): holds {'head2': 39, 'arm4': 150, 'leg5': 114, 'leg6': 493}: arm 4's chain is "
                 "Type 2 (200 of 350) and leg 6's thigh stays in the trunk (its chain holds 312 of 805)",
-    ("a_pose", 2): "trunk 1:0.946(2712): holds {'leg5': 58, 'leg6': 58, 'head2': 30}: Z cuts both legs at the "
-                   "crotch (91 nodes each) and the thighs' tops stay in the trunk (0.95 with Z off)",
-    ("reach_up", 2): "trunk 1:0.945(2714): holds {'leg5': 52, 'leg6': 52}: Z cuts both legs at the crotch (93 "
-                     "nodes each) and the thighs' tops stay in the trunk (0.95 with Z off)",
 }
 OFF_LATTICE_CASES = [
     pytest.param(pose, sub, marks=[pytest.mark.xfail(strict=True, reason=_OFF_LATTICE_FAILS[(pose, sub)])]

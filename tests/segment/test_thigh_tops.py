@@ -14,7 +14,11 @@ import pytest
 from segment import SegmentParams
 
 OFF = (0.01, 0.01, 0.01)
-GATE = SegmentParams(junction_gate_as_grown=True)
+# O's end gate as junction_gate_as_grown was measured with (the 90th percentile against 0.85, no tilt): with the
+# default gate (75th against 0.65) and runon_tube_tilt O and S take these legs back without it
+OLD_GATE = dict(fork_end_percentile=90.0, fork_end_excess_scale=1.0, runon_tube_tilt=0.0)
+GATE = SegmentParams(junction_gate_as_grown=True, **OLD_GATE)
+NO_GATE = SegmentParams(**OLD_GATE)
 
 
 def _parts(seg, lab):
@@ -30,7 +34,7 @@ def _parts(seg, lab):
 def test_a_leg_cut_back_by_z_is_re_decided_by_solids(shapes, pose):
     _, _, lab = shapes.synth_body(pose, 0.02, 2, OFF)
     on = shapes.segment_body(pose, 0.02, 2, GATE, OFF)
-    off = shapes.segment_body(pose, 0.02, 2, None, OFF)
+    off = shapes.segment_body(pose, 0.02, 2, NO_GATE, OFF)
     # Z cut both legs back by more than junction_gate_min_cut of their nodes
     cuts = on.info["runon_cut"]
     assert len(cuts) == 2 and all(g >= 80 for _, _, g in cuts), cuts
@@ -57,7 +61,7 @@ def test_a_small_cut_leaves_a_leg_that_reached_the_hip_as_it_was(shapes):
     _, _, lab = shapes.synth_body("a_pose", 0.02, 3)
     on = shapes.segment_body("a_pose", 0.02, 3, GATE)
     assert len(on.info["runon_cut"]) == 2 and all(g < 40 for _, _, g in on.info["runon_cut"])
-    off = shapes.segment_body("a_pose", 0.02, 3)
+    off = shapes.segment_body("a_pose", 0.02, 3, NO_GATE)
     assert np.array_equal(on.segment_id, off.segment_id)
     every = shapes.segment_body("a_pose", 0.02, 3, replace(GATE, junction_gate_min_cut=0.0))
     legs = [q[1] for q in _parts(every, lab) if q[0] in (5, 6)]
