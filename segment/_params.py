@@ -662,6 +662,20 @@ class SegmentParams:
     -0.10/-0.14). Standard suite, both gates, Z on against Z off, mean over four carve grid phases 84.09 / 74.7
     against 84.01 / 74.7 (without the gates 84.04 / 74.4); held out 84.75 / 76.7 against 84.76 / 76.7 (without
     84.62 / 75.0)."""
+    runon_tube_tilt: float = 1.0
+    """... where the limb runs up at a slant (a spread leg), the kept tube's radius (``runon_tube_radii``) is
+    divided by the z component of the limb's axis to this power (at most ``runon_tube_tilt_max`` times); 0: off.
+    A spread leg meets the pelvis obliquely and its top beside it lies farther off its axis: held-out a_pose s7
+    (axis z 0.68 / 0.59, both legs cut) 0.891 -> 0.915 strict label accuracy at 1.0 (Z off 0.916; joint median
+    66.7 -> 18.5 mm); held out 84.75 -> 84.79 %, standard suite at the four carve grid phases 85.42 / 83.26 /
+    84.74 / 82.92 -> 85.43 / 83.26 / 84.75 / 82.93 % (registrations equal; no other case > 1 point). On since
+    O's end gate reads the 75th percentile (``fork_end_percentile``): with the 90th, on exact voxels shifted (1, 1,
+    1) cm subject 2's a_pose and reach_up legs (axis z 0.965) keep 7 more nodes, that gate reads 0.66 -> 0.86 >
+    0.85 and O is skipped (trunk 0.946 / 0.945 -> 0.908 / 0.902; ``bench_segment.py --lattices`` 18 / 18 / 17 /
+    13 -> 18 / 18 / 15 / 13 there); the 75th reads 0.51 -> 0.55 < 0.65 and O continues them (trunk 0.954 /
+    0.950; 18 / 18 / 18 / 15). ``runon_tube_tilt`` 2 / 3 moved the same two cases either way under the 90th."""
+    runon_tube_tilt_max: float = 1.5
+    """... the tilt widens the kept tube by at most this factor."""
     # --- a leg cut back at the crotch beside its partner keeps its nodes (segment/_crotch.py, departure AB) ---
     crotch_keep: bool = False
     """Undo departure Z's cut of a chain whose wide bins past the cut are shared with another grown chain (the
@@ -843,6 +857,24 @@ class SegmentParams:
     fork_max_end_excess: float = 0.85
     """... a chain whose own end zone is already deeper than its tube (90th percentile of the excess above
     this, node spacings: it has reached the pelvis) is not continued."""
+    fork_end_percentile: float = 75.0
+    """... O's end gate reads this percentile of the end zone's excess, against ``fork_end_excess_scale`` x
+    ``fork_max_end_excess`` (75 and 0.765 x 0.85 = 0.65 node spacings; before: the 90th against 0.85). Why: the
+    90th percentile rests on the zone's deepest tenth, a few nodes: a 1.5-radius tube widened by
+    ``runon_tube_tilt`` keeps 7 more nodes on subject 2's Z-cut legs (exact voxels shifted (1, 1, 1) cm) and
+    moves it 0.66 -> 0.86 across the gate, the 75th 0.51 -> 0.55 (largest move over the 306 fork chains of the
+    seven lattices of ``bench_segment.py --lattices``: 0.21 against 0.05). Neither (nor a median, a mean, a
+    median over slabs or the end zone's radius over the tube's) separates the chains O's continuation helps from
+    those it harms with a margin: on those 306 chains 21 that gain (leg - trunk voxels taken >= 20) lie above
+    the lowest that loses at p90, 22 at p75 (/work/notes/thigh_gate_stats.png). ``bench_segment.py --lattices``
+    passing at trunk 0.87 / 0.90 / 0.93 / 0.95, with ``runon_tube_tilt`` 1 (on with this gate), summed over the
+    seven lattices: 122 / 118 / 102 / 70 -> 122 / 119 / 104 / 77 (aligned 2 cm unchanged; the only loss aligned
+    1.44 cm 9 -> 8 at 0.95). The gate alone (tilt off): 122 / 118 / 102 / 70 -> 121 / 118 / 103 / 74 (shifted
+    (0.5, 1.3, 0.7) cm 16 -> 15 at 0.87). O runs after ``Segmentation.core``, so end to end only the tilt counts
+    (``runon_tube_tilt``). 90 / 1.0: the gate as before."""
+    fork_end_excess_scale: float = 0.765
+    """... the end gate's bound as a multiple of ``fork_max_end_excess`` (so that it follows that field's
+    resolution scaling, ``reference_voxel_m``); 0.765 x 0.85 = 0.65 node spacings at 2 cm."""
     junction_solids: bool = True
     """Re-decide the voxels near each limb chain's attached end by solids: each goes to the limb's tube or to
     the trunk, whichever it lies deeper in (synth's truth: the solid a point lies deepest in), so the legs
@@ -907,6 +939,23 @@ class SegmentParams:
     junction_reach: float = 1.0
     """... ``"crease"`` model: sectors that do not widen within this many radii past the end are left out of
     the crease plane's fit."""
+    junction_gate_as_grown: bool = False
+    """S's end gate (``junction_max_end_excess``) reads the end of a leg Z cut back (``runon_cut``, by at least
+    ``junction_gate_min_cut`` of its nodes) as O found it, not as O left it. Z's cut leaves the leg's end at the
+    crotch; O then continues it up the thigh's wedge beside the pelvis, where the body is deeper than the chain's
+    *local* tube (the thigh narrows there), so read after O the gate measured 1.10 (node spacings, 90th
+    percentile) and S skipped every leg O continued; read on the cut chain, 0.32-0.33. Body shifted (1, 1, 1) cm,
+    subject 2: a_pose trunk 0.946 -> 0.958, reach_up 0.945 -> 0.953 (legs 0.999 -> 0.983-0.984), both then
+    passing the six-chain test (``bench_segment.py --lattices`` at trunk 0.95: 13 -> 15 on that lattice). Off:
+    at (1.7, 0.4, 1.1) cm it costs reach_up s2 its leg (0.978 -> 0.941: Z cut a real run-on there, 228 nodes,
+    and S then takes 38 pelvis voxels), 13 / 12 / 11 -> 12 / 11 / 10 passing at trunk 0.87 / 0.90 / 0.93; other
+    lattices as before. Runs after the core (register's input): end to end identical (standard suite at four
+    grid phases 84.1 % / 75 %, held out 84.7 % / 77 %), so not a gain there either."""
+    junction_gate_min_cut: float = 0.06
+    """... a leg counts as cut back when Z gave back at least this share of its nodes (subject 2 shifted: a_pose,
+    reach_up 0.106-0.108; t_pose 0.041). A cut of a few per cent leaves a leg that had already reached the hip
+    joint (aligned a_pose, subject 3: 26 of 784 nodes, 0.033; at 0.0 S then takes 28 pelvis voxels a leg, leg
+    0.953 -> 0.922)."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3
@@ -1035,6 +1084,14 @@ class SegmentParams:
                 f"{self.runon_keep_radii}, {self.runon_min_bin_layers}, {self.runon_axis_bins}, {self.runon_tube_radii}, {self.runon_min_cover}, {self.runon_max_cover}, {self.runon_thick_fraction}, "
                 f"{self.runon_min_fraction}, {self.runon_max_fraction}, {self.runon_min_rise}, {self.runon_min_free_contact}"
             )
+        if not (0 < self.fork_end_percentile <= 100 and self.fork_end_excess_scale > 0):
+            raise EigenbodyError(f"SegmentParams.fork_end_percentile: expected a percentile in (0, 100] and "
+                                 f"fork_end_excess_scale > 0, got {self.fork_end_percentile}, "
+                                 f"{self.fork_end_excess_scale}")
+        if not (self.runon_tube_tilt >= 0 and self.runon_tube_tilt_max >= 1 and 0 <= self.junction_gate_min_cut <= 1):
+            raise EigenbodyError(f"SegmentParams.runon_tube_tilt >= 0, runon_tube_tilt_max >= 1, junction_gate_min_cut in "
+                                 f"[0, 1]: got {self.runon_tube_tilt}, {self.runon_tube_tilt_max}, "
+                                 f"{self.junction_gate_min_cut}")
         if not (0 < self.neck_max_ratio <= 1 and self.neck_widen > 1 and 0 <= self.neck_min_cover <= self.neck_max_cover <= 1
                 and self.neck_min_bins >= 1):
             raise EigenbodyError(f"SegmentParams.neck_*: expected neck_max_ratio in (0, 1], neck_widen > 1, 0 <= neck_min_cover "
