@@ -956,6 +956,17 @@ class SegmentParams:
     reach_up 0.106-0.108; t_pose 0.041). A cut of a few per cent leaves a leg that had already reached the hip
     joint (aligned a_pose, subject 3: 26 of 784 nodes, 0.033; at 0.0 S then takes 28 pelvis voxels a leg, leg
     0.953 -> 0.922)."""
+    junction_side_factor: float = 1.75
+    """... S's ``"depth"`` model, fork chains (the legs) only: a trunk voxel beside the chain *before* its end
+    (``s < 0`` along the tube's axis, inside the tube) is the leg's when the body there is at most this multiple
+    of ``junction_tol`` deeper than the tube (1.0: the bound past the end; 1.75 x 0.4 = 0.7 node spacings). The
+    outer / back top of a swinging thigh lies beside the leg chain's slanted end: the truth gives it to the
+    thigh (a cone widening towards the hip), but the body there is 0.6-1.4 node spacings deeper than the chain's
+    local tube. Aligned walk, trunk 0.948 / 0.945 / 0.948 -> 0.951 / 0.952 / 0.951 (default, s1, s2).
+    ``bench_segment.py --lattices``, summed over seven lattices at trunk 0.87 / 0.90 / 0.93 / 0.95:
+    126 / 122 / 107 / 79 -> 126 / 123 / 109 / 86, no lattice losing at any floor (2.0: 125 / 122 / 109 / 88,
+    2.5 cm star s3's legs 0.96 -> 0.95; 2.5: 127 / 122 / 112 / 90 but aligned star's legs 0.948; 3.75: aligned
+    18 at 0.87). Runs after the core: end to end unchanged."""
     remainder_segments: bool = True
     """After growing, each connected piece of the unassigned nodes larger than a segment becomes one (departure)."""
     leftover_max_hops: int = 3
@@ -1092,6 +1103,9 @@ class SegmentParams:
             raise EigenbodyError(f"SegmentParams.runon_tube_tilt >= 0, runon_tube_tilt_max >= 1, junction_gate_min_cut in "
                                  f"[0, 1]: got {self.runon_tube_tilt}, {self.runon_tube_tilt_max}, "
                                  f"{self.junction_gate_min_cut}")
+        if not self.junction_side_factor >= 1:
+            raise EigenbodyError(f"SegmentParams.junction_side_factor: expected >= 1 (1: off), got "
+                                 f"{self.junction_side_factor}")
         if not (0 < self.neck_max_ratio <= 1 and self.neck_widen > 1 and 0 <= self.neck_min_cover <= self.neck_max_cover <= 1
                 and self.neck_min_bins >= 1):
             raise EigenbodyError(f"SegmentParams.neck_*: expected neck_max_ratio in (0, 1], neck_widen > 1, 0 <= neck_min_cover "

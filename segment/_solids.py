@@ -19,7 +19,9 @@ top. Both solids are modelled near each limb chain's attached end:
   deepest solid there, so where it exceeds the tube's depth by more than
   ``junction_tol`` node spacings (averaged over the node and its grid
   neighbours: the grid's half-voxel noise) another solid, the trunk, is the
-  deeper one. ``"crease"``: the trunk's surface, extrapolated under the limb
+  deeper one; beside a fork chain (a leg) before its end the bound is
+  ``junction_side_factor`` x that (the thigh's top widens towards the hip
+  beside the chain's slanted end). ``"crease"``: the trunk's surface, extrapolated under the limb
   as a plane through the crease (around the axis, per azimuth sector, the
   first layer past the chain's end where the body widens beyond the tube);
   the trunk's depth is the distance below that plane (at most the body
@@ -213,7 +215,10 @@ def redecide_junctions(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, sit
             ex = depth[cand] - L
             Wc = W[cand][:, cand]
             ex = (Wc @ ex + ex) / (np.asarray(Wc.sum(axis=1)).ravel() + 1.0)
-            limb = (L > -0.5) & (ex <= p.junction_tol)
+            # beside the chain before its end (s < 0) the thigh's top widens towards the hip: a looser bound
+            side = p.junction_side_factor if only is not None and c in only else 1.0  # fork chains (legs) only
+            tol = np.where(s < 0, side * p.junction_tol, p.junction_tol)
+            limb = (L > -0.5) & (ex <= np.maximum(tol, p.junction_tol))
         limb |= (segid[cand] == c) & (s < 0)  # the chain before its end is kept
         claims.append((c, t, cand, limb, L / R, s))
     if not claims:

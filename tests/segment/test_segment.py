@@ -18,10 +18,12 @@ TRUNK_PURITY_FLOOR = 0.89  # the cases of _TRUNK_SHORT, and the other tests' bod
 # swinging arms of walk and run hang against the trunk; AA (upper_arm_claim) gives back most of the upper arm
 # lying in it (run and walk s3 reach 0.95 since), and what the trunk keeps is mostly the legs' tops (walk: 105 + 36
 # leg voxels) and 13-41 voxels an arm along the seam; reach up, subject 1: the truth's shoulder boundary lies 2.5
-# layers past the arm chains' ends (127 + 127 arm voxels)
+# layers past the arm chains' ends (127 + 127 arm voxels). With S's looser bound beside a leg chain before its end
+# (junction_side_factor 1.75) walk's trunk reaches 0.951-0.952 on the aligned lattice (walk default 0.953 off it too:
+# entry removed); off the lattice (OFF_LATTICE_M) walk 1 stays 0.899 and walk 2 0.934
 _TRUNK_SHORT = {
-    ("walk", None): 0.948, ("walk", 1): 0.946, ("reach_up", 1): 0.921, ("walk", 2): 0.942,
-    ("run", 2): 0.913, ("run", 3): 0.919,
+    ("walk", 1): 0.899, ("reach_up", 1): 0.921, ("walk", 2): 0.934,
+    ("run", 2): 0.926, ("run", 3): 0.948,
 }
 
 
@@ -116,7 +118,6 @@ def test_open_pose_gives_six_pure_chains(shapes, pose, subject):
 # aligned lattice"). Cases that do not hold yet, with their figures (label:purity(size)) at this offset:
 OFF_LATTICE_M = (0.01, 0.01, 0.01)
 _OFF_LATTICE_FAILS = {  # departure Z (runon_cut, on since session 9) cuts back the legs that ran on; docs/segment.md
-    ("run", None): "trunk 1:0.945(3686): holds {'leg5': 53, 'leg6': 102, 'head2': 33}",
     ("run", 1): "trunk 1:0.79(5787): holds {'arm4': 92, 'leg5': 173, 'leg6': 838}: leg 6's thigh stays in the "
                 "trunk (its chain holds 570 of 1408)",
     ("reach_up", 1): "leg 6:0.88(1635): 204 trunk voxels (Z cut it back by 347 nodes, still past the hip); "
