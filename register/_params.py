@@ -471,7 +471,7 @@ class RegisterParams:
     -> 81.31 / 39, other 81.53 / 67 -> 82.64 / 79, all 82.68 / 60 -> 83.34 /
     70; joints unchanged; no registration correct -> wrong, no case lower by
     more than 0.4 points (held-out hand_on_knee s7). arms_at_sides s1-s3 +6 to
-    +9 points, bow s2-s4 +7 to +9, crouch s4 +6.5 (docs: /work/notes/arm_doc.md)."""
+    +9 points, bow s2-s4 +7 to +9, crouch s4 +6.5 (docs/register.md)."""
 
     hidden_arm_top_ratio: float = 0.03
     """... the band of trunk nodes searched starts this far (stature ratio)
@@ -563,8 +563,8 @@ class RegisterParams:
     s3 0.717 -> 0.734; no other case changes; joints unchanged. Held out:
     contact 81.31 / 39 -> 81.78 / 56, all 84.63 / 72 -> 84.77 / 77,
     hand_on_head s5-s7 now correct (+2.4 to +3.2 points; widths 0.207-0.218,
-    every other arm tried 0.067-0.082), no other case changes (figures and
-    commands: /work/notes/crossed_doc.md)."""
+    every other arm tried 0.067-0.082), no other case changes (figures in
+    docs/register.md)."""
 
     raised_arm_head_width_ratio: float = 0.12
     """... and the nodes farther towards the arm's side than the head's far

@@ -866,7 +866,7 @@ class SegmentParams:
     seven lattices of ``bench_segment.py --lattices``: 0.21 against 0.05). Neither (nor a median, a mean, a
     median over slabs or the end zone's radius over the tube's) separates the chains O's continuation helps from
     those it harms with a margin: on those 306 chains 21 that gain (leg - trunk voxels taken >= 20) lie above
-    the lowest that loses at p90, 22 at p75 (/work/notes/thigh_gate_stats.png). ``bench_segment.py --lattices``
+    the lowest that loses at p90, 22 at p75 (docs/segment/fork_gate_stats.png). ``bench_segment.py --lattices``
     passing at trunk 0.87 / 0.90 / 0.93 / 0.95, with ``runon_tube_tilt`` 1 (on with this gate), summed over the
     seven lattices: 122 / 118 / 102 / 70 -> 122 / 119 / 104 / 77 (aligned 2 cm unchanged; the only loss aligned
     1.44 cm 9 -> 8 at 0.95). The gate alone (tilt off): 122 / 118 / 102 / 70 -> 121 / 118 / 103 / 74 (shifted

@@ -4,7 +4,7 @@ Z cuts a chain that ran on into a thicker part. The cut plane is taken across th
 before the widening), not across the chain's direction at the widening (which points where it ran on), and
 the chain keeps past that plane only its nodes within ``SegmentParams.runon_tube_radii`` radii of the axis: the
 skeleton curve's end then stays on the thigh's axis, which register's hip rules and junction refinement read
-(docs: /work/notes/thigh_doc.md in session 9).
+(docs/segment.md, Z).
 """
 
 import numpy as np

@@ -7,7 +7,7 @@ because past the knee the thigh's eigen-curve runs beside the arm's (the hand at
 being one 1-D curve. Loosening R there is not safe: on crouch ``random_subject(4)`` the head chain's
 continuation past the neck is 2,756 trunk nodes with spread 0.0098 (under ``bend_max_spread``) at twice
 the end threshold, kept out only by ``bend_max_depth_ratio``. These tests hold every limb chain pure on
-these poses, whatever R's gates become (notes: /work/notes/foldedF_doc.md).
+these poses, whatever R's gates become (docs/segment.md, R).
 """
 
 from __future__ import annotations
