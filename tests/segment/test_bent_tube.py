@@ -78,3 +78,23 @@ def test_straight_limbs_are_left_alone(shapes):
 def test_negative_fields_are_refused(field):
     with pytest.raises(EigenbodyError, match=field):
         SegmentParams(**{field: -1.0})
+
+
+def test_run_s1_off_the_lattice_gives_six_pure_chains(shapes):
+    # 1 cm off the lattice (the six-chain test's OFF_LATTICE_M) run s1 has all six chains without Y, but leg 6's
+    # chain is the shank (570 of 1408) and the trunk 0.79 holds 838 of its thigh voxels; with Y (session 10, at
+    # 67ab7e1) the thigh is taken, 6:0.987(1340), and the six-chain checks hold (trunk 0.932)
+    pos = (0.01, 0.01, 0.01)
+    idx, pts, lab = shapes.synth_body("run", 0.02, 1, pos)
+    off = shapes.segment_body("run", 0.02, 1, OFF, pos)
+    assert shapes.chains_by_label(off, lab)[1][1] < 0.87
+    seg = shapes.segment_body("run", 0.02, 1, ON, pos)
+    table = shapes.purity_table(seg, lab)
+    assert len(seg.segments) == 6 and sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    assert all(t[3] >= (0.95 if t[2] != 1 else 0.87) for t in table), table
+    for s in seg.segments:
+        if np.bincount(lab[s.nodes]).argmax() != 1:
+            assert s.seg_type == 1
+            assert any(s.segment_id in (c.a.segment_id, c.b.segment_id) for c in seg.end_graph.connections)
+    size, purity = _leg(shapes, seg, lab, 6)
+    assert size * purity >= 0.9 * np.sum(lab == 6), (size, purity)
