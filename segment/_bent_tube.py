@@ -11,7 +11,7 @@ zone: their principal axis (pointing away from the chain) is the next segment's,
 ``bent_tube_max_radius_ratio`` x the chain's end radius; the trunk past a junction, or a head past the
 neck, is thicker), M's layer-by-layer continuation (``segment._segment._extend_layers``: thin at
 ``extend_thin_factor`` x ``rt``, within ``bent_tube_factor`` x ``rt`` of that axis, M's stops) follows
-that tube and is appended to the chain when it reaches ``extend_min_length`` x ``rt``.
+that tube and is appended to the chain when it reaches ``bent_tube_min_length`` x ``rt``.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ def continue_bent_tubes(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, si
     skip : iterable of int
         Chains not to try (those departure M continued).
     p : SegmentParams
-        ``bent_tube_*`` fields, and M's ``extend_*`` stops.
+        ``bent_tube_*`` fields (the length floor ``bent_tube_min_length``), and M's ``extend_*`` stops.
     extend_layers, thin_mask : callables
         ``segment._segment._extend_layers`` and ``local_thin_mask`` (passed in: this module is imported by
         ``segment._segment``).
@@ -92,7 +92,7 @@ def continue_bent_tubes(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, si
             thin_cache[key] = thin_mask(idx, R, depth)
         s0 = float(((X[end] - cb) @ a).max())
         taken, length, _ = extend_layers(X, W, segid, order, end, ball, a, cb, s0, rt, thin_cache[key], pk)
-        if not taken or length < p.extend_min_length * rt:
+        if not taken or length < p.bent_tube_min_length * rt:
             continue
         add = np.concatenate(taken)
         # site values continue the chain's at its own mean rate (site per grid unit along its length)

@@ -578,6 +578,14 @@ class SegmentParams:
     bent_tube_factor: float = 1.5
     """... nodes within this many ``rt`` of the axis are the tube (M's ``extend_tube_factor`` is 1.2: run
     s1's thigh then gives 435 of 826 voxels, at 1.5 641)."""
+    bent_tube_min_length: float = 3.0
+    """... and only when the continuation reaches this many ``rt`` (M's ``extend_min_length`` is 3.0, the
+    value Y was measured with). At 67ab7e1, 1 cm off the lattice, Y's continuations of heads past the neck
+    into the shoulders are 3.2 rt long (run s3 +58 nodes, head 0.91; reach_up s3 +78, 0.82) against 3.6-5.3 rt
+    for thighs past a knee (run s1 / s3, crouch s1, hand_on_knee s2 / s3): at 3.5 the heads are left alone and
+    ``shift.py`` at (1, 1, 1) cm passes 20/19/16 -> 21/20/15 at trunk 0.87/0.90/0.95 with Y (3.0: 19/18/14);
+    the raised arm of reach_up s2 (4.6 rt, arm 0.65) still runs on. Y itself stays off (end to end, see
+    /work/notes/knee_doc.md), so this is its field only."""
     # --- run-on cut (``segment/_run_on.py``) -------------------------------------
     runon_cut: bool = True
     """Cut back a grown Type 1 chain where it ran on into a thicker part: off a lattice aligned with the body
@@ -1039,7 +1047,7 @@ class SegmentParams:
             )
         for name in ("start_norm_fallback_rank", "strand_max_degree", "thin_part_neck_conductance",
                      "thin_part_join_hops", "continued_trim_margin", "bent_tube_ball",
-                     "bent_tube_max_radius_ratio", "bent_tube_factor", "upper_arm_passes"):
+                     "bent_tube_max_radius_ratio", "bent_tube_factor", "bent_tube_min_length", "upper_arm_passes"):
             if getattr(self, name) < 0:
                 raise EigenbodyError(f"SegmentParams.{name}: expected >= 0, got {getattr(self, name)}")
         if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,

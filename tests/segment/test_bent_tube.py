@@ -74,7 +74,8 @@ def test_straight_limbs_are_left_alone(shapes):
     assert np.array_equal(on.segment_id, off.segment_id)
 
 
-@pytest.mark.parametrize("field", ["bent_tube_ball", "bent_tube_max_radius_ratio", "bent_tube_factor"])
+@pytest.mark.parametrize("field", ["bent_tube_ball", "bent_tube_max_radius_ratio", "bent_tube_factor",
+                                   "bent_tube_min_length"])
 def test_negative_fields_are_refused(field):
     with pytest.raises(EigenbodyError, match=field):
         SegmentParams(**{field: -1.0})
@@ -98,3 +99,20 @@ def test_run_s1_off_the_lattice_gives_six_pure_chains(shapes):
             assert any(s.segment_id in (c.a.segment_id, c.b.segment_id) for c in seg.end_graph.connections)
     size, purity = _leg(shapes, seg, lab, 6)
     assert size * purity >= 0.9 * np.sum(lab == 6), (size, purity)
+
+
+def test_length_floor_leaves_a_head_past_its_neck_alone(shapes):
+    # run s3 1 cm off the lattice: Y continues leg 6 up its thigh (4.7 rt, +359 nodes) and the head past its
+    # neck into the shoulders (3.2 rt, +58 nodes: head 0.912); with bent_tube_min_length 3.5 only the leg
+    pos = (0.01, 0.01, 0.01)
+    idx, pts, lab = shapes.synth_body("run", 0.02, 3, pos)
+    on = shapes.segment_body("run", 0.02, 3, ON, pos)
+    floor = shapes.segment_body("run", 0.02, 3, SegmentParams(bent_tube=True, bent_tube_min_length=3.5), pos)
+    part_on = {s.segment_id: int(np.bincount(lab[s.nodes]).argmax()) for s in on.segments}
+    part_fl = {s.segment_id: int(np.bincount(lab[s.nodes]).argmax()) for s in floor.segments}
+    assert sorted(part_on[r[0]] for r in on.info["bent_tube"]) == [2, 6], on.info["bent_tube"]
+    assert [part_fl[r[0]] for r in floor.info["bent_tube"]] == [6], floor.info["bent_tube"]
+    assert _leg(shapes, on, lab, 2)[1] < 0.95
+    assert _leg(shapes, floor, lab, 2)[1] >= 0.99
+    size, purity = _leg(shapes, floor, lab, 6)
+    assert purity >= 0.95 and size * purity >= 0.9 * np.sum(lab == 6), (size, purity)
