@@ -95,6 +95,8 @@ def continue_bent_tubes(idx: np.ndarray, W: sp.csr_matrix, segid: np.ndarray, si
         if not taken or length < p.bent_tube_min_length * rt:
             continue
         add = np.concatenate(taken)
+        if p.bent_tube_max_gain > 0 and add.size > p.bent_tube_max_gain * order.size:
+            continue  # far more than the chain itself: a thin chain run on into the trunk, not a next segment
         # site values continue the chain's at its own mean rate (site per grid unit along its length)
         span = float(np.linalg.norm(X[order[-1]] - X[order[0]]))
         rate = float(np.ptp(site[order])) / max(span, 1e-9)

@@ -586,6 +586,11 @@ class SegmentParams:
     ``shift.py`` at (1, 1, 1) cm passes 20/19/16 -> 21/20/15 at trunk 0.87/0.90/0.95 with Y (3.0: 19/18/14);
     the raised arm of reach_up s2 (4.6 rt, arm 0.65) still runs on. Y itself stays off (end to end, see
     /work/notes/knee_doc.md), so this is its field only."""
+    bent_tube_max_gain: float = 0.0
+    """... and only when it adds at most this many times the chain's own node count (0, default: no limit,
+    as Y was measured). A thigh past a knee adds 0.9-1.3 x its shank (run s1 570 -> +620, run s3 312 -> +359,
+    carve run s4 385 -> +447); on the coarse noisy walk s3 carve Y runs a 90-node arm chain +283 / +317 nodes
+    into the trunk (label accuracy 0.865 -> 0.392 / 0.713 at carve margins 0.05 / 0.065)."""
     # --- run-on cut (``segment/_run_on.py``) -------------------------------------
     runon_cut: bool = True
     """Cut back a grown Type 1 chain where it ran on into a thicker part: off a lattice aligned with the body
@@ -1047,7 +1052,7 @@ class SegmentParams:
             )
         for name in ("start_norm_fallback_rank", "strand_max_degree", "thin_part_neck_conductance",
                      "thin_part_join_hops", "continued_trim_margin", "bent_tube_ball",
-                     "bent_tube_max_radius_ratio", "bent_tube_factor", "bent_tube_min_length", "upper_arm_passes"):
+                     "bent_tube_max_radius_ratio", "bent_tube_factor", "bent_tube_min_length", "bent_tube_max_gain", "upper_arm_passes"):
             if getattr(self, name) < 0:
                 raise EigenbodyError(f"SegmentParams.{name}: expected >= 0, got {getattr(self, name)}")
         if min(self.thin_part_fill_fraction, self.thin_part_fill_gap, self.thin_part_fill_tube,

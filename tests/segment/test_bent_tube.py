@@ -75,7 +75,7 @@ def test_straight_limbs_are_left_alone(shapes):
 
 
 @pytest.mark.parametrize("field", ["bent_tube_ball", "bent_tube_max_radius_ratio", "bent_tube_factor",
-                                   "bent_tube_min_length"])
+                                   "bent_tube_min_length", "bent_tube_max_gain"])
 def test_negative_fields_are_refused(field):
     with pytest.raises(EigenbodyError, match=field):
         SegmentParams(**{field: -1.0})
@@ -116,3 +116,16 @@ def test_length_floor_leaves_a_head_past_its_neck_alone(shapes):
     assert _leg(shapes, floor, lab, 2)[1] >= 0.99
     size, purity = _leg(shapes, floor, lab, 6)
     assert purity >= 0.95 and size * purity >= 0.9 * np.sum(lab == 6), (size, purity)
+
+
+def test_gain_cap_refuses_a_continuation_larger_than_the_chain(shapes):
+    # run s1 1 cm off the lattice: Y adds 620 nodes to the 570-node shank (1.09 x); a cap of 2 keeps it, 0.5
+    # refuses it (the coarse noisy walk s3 carve's arm chain, 90 nodes, gets +283 trunk nodes: 3.1 x)
+    pos = (0.01, 0.01, 0.01)
+    idx, pts, lab = shapes.synth_body("run", 0.02, 1, pos)
+    on = shapes.segment_body("run", 0.02, 1, ON, pos)
+    kept = shapes.segment_body("run", 0.02, 1, SegmentParams(bent_tube=True, bent_tube_max_gain=2.0), pos)
+    cut = shapes.segment_body("run", 0.02, 1, SegmentParams(bent_tube=True, bent_tube_max_gain=0.5), pos)
+    assert np.array_equal(kept.segment_id, on.segment_id)
+    assert cut.info["bent_tube"] == []
+    assert np.array_equal(cut.segment_id, shapes.segment_body("run", 0.02, 1, OFF, pos).segment_id)
