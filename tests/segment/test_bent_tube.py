@@ -74,7 +74,58 @@ def test_straight_limbs_are_left_alone(shapes):
     assert np.array_equal(on.segment_id, off.segment_id)
 
 
-@pytest.mark.parametrize("field", ["bent_tube_ball", "bent_tube_max_radius_ratio", "bent_tube_factor"])
+@pytest.mark.parametrize("field", ["bent_tube_ball", "bent_tube_max_radius_ratio", "bent_tube_factor",
+                                   "bent_tube_min_length", "bent_tube_max_gain"])
 def test_negative_fields_are_refused(field):
     with pytest.raises(EigenbodyError, match=field):
         SegmentParams(**{field: -1.0})
+
+
+def test_run_s1_off_the_lattice_gives_six_pure_chains(shapes):
+    # 1 cm off the lattice (the six-chain test's OFF_LATTICE_M) run s1 has all six chains without Y, but leg 6's
+    # chain is the shank (570 of 1408) and the trunk 0.79 holds 838 of its thigh voxels; with Y (session 10, at
+    # 67ab7e1) the thigh is taken, 6:0.987(1340), and the six-chain checks hold (trunk 0.932)
+    pos = (0.01, 0.01, 0.01)
+    idx, pts, lab = shapes.synth_body("run", 0.02, 1, pos)
+    off = shapes.segment_body("run", 0.02, 1, OFF, pos)
+    assert shapes.chains_by_label(off, lab)[1][1] < 0.87
+    seg = shapes.segment_body("run", 0.02, 1, ON, pos)
+    table = shapes.purity_table(seg, lab)
+    assert len(seg.segments) == 6 and sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    assert all(t[3] >= (0.95 if t[2] != 1 else 0.87) for t in table), table
+    for s in seg.segments:
+        if np.bincount(lab[s.nodes]).argmax() != 1:
+            assert s.seg_type == 1
+            assert any(s.segment_id in (c.a.segment_id, c.b.segment_id) for c in seg.end_graph.connections)
+    size, purity = _leg(shapes, seg, lab, 6)
+    assert size * purity >= 0.9 * np.sum(lab == 6), (size, purity)
+
+
+def test_length_floor_leaves_a_head_past_its_neck_alone(shapes):
+    # run s3 1 cm off the lattice: Y continues leg 6 up its thigh (4.7 rt, +359 nodes) and the head past its
+    # neck into the shoulders (3.2 rt, +58 nodes: head 0.912); with bent_tube_min_length 3.5 only the leg
+    pos = (0.01, 0.01, 0.01)
+    idx, pts, lab = shapes.synth_body("run", 0.02, 3, pos)
+    on = shapes.segment_body("run", 0.02, 3, ON, pos)
+    floor = shapes.segment_body("run", 0.02, 3, SegmentParams(bent_tube=True, bent_tube_min_length=3.5), pos)
+    part_on = {s.segment_id: int(np.bincount(lab[s.nodes]).argmax()) for s in on.segments}
+    part_fl = {s.segment_id: int(np.bincount(lab[s.nodes]).argmax()) for s in floor.segments}
+    assert sorted(part_on[r[0]] for r in on.info["bent_tube"]) == [2, 6], on.info["bent_tube"]
+    assert [part_fl[r[0]] for r in floor.info["bent_tube"]] == [6], floor.info["bent_tube"]
+    assert _leg(shapes, on, lab, 2)[1] < 0.95
+    assert _leg(shapes, floor, lab, 2)[1] >= 0.99
+    size, purity = _leg(shapes, floor, lab, 6)
+    assert purity >= 0.95 and size * purity >= 0.9 * np.sum(lab == 6), (size, purity)
+
+
+def test_gain_cap_refuses_a_continuation_larger_than_the_chain(shapes):
+    # run s1 1 cm off the lattice: Y adds 620 nodes to the 570-node shank (1.09 x); a cap of 2 keeps it, 0.5
+    # refuses it (the coarse noisy walk s3 carve's arm chain, 90 nodes, gets +283 trunk nodes: 3.1 x)
+    pos = (0.01, 0.01, 0.01)
+    idx, pts, lab = shapes.synth_body("run", 0.02, 1, pos)
+    on = shapes.segment_body("run", 0.02, 1, ON, pos)
+    kept = shapes.segment_body("run", 0.02, 1, SegmentParams(bent_tube=True, bent_tube_max_gain=2.0), pos)
+    cut = shapes.segment_body("run", 0.02, 1, SegmentParams(bent_tube=True, bent_tube_max_gain=0.5), pos)
+    assert np.array_equal(kept.segment_id, on.segment_id)
+    assert cut.info["bent_tube"] == []
+    assert np.array_equal(cut.segment_id, shapes.segment_body("run", 0.02, 1, OFF, pos).segment_id)
