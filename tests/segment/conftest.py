@@ -85,6 +85,11 @@ def purity_table(seg, labels):
     return out
 
 
+def part_purities(seg, labels):
+    """(majority truth label, purity, size) for every segment, in segment order."""
+    return [(lab, purity, size) for _, size, lab, purity in purity_table(seg, labels)]
+
+
 def chains_by_label(seg, labels):
     """{majority truth label: (chain size, purity)} for every segment (where one chain per label is expected;
     a later segment with the same majority label replaces an earlier one)."""
@@ -101,6 +106,7 @@ class _Shapes:
     paper_2d_example = staticmethod(paper_2d_example)
     purity_table = staticmethod(purity_table)
     chains_by_label = staticmethod(chains_by_label)
+    part_purities = staticmethod(part_purities)
 
 
 @pytest.fixture(scope="session")

@@ -21,15 +21,6 @@ GATE = SegmentParams(junction_gate_as_grown=True, **OLD_GATE)
 NO_GATE = SegmentParams(**OLD_GATE)
 
 
-def _parts(seg, lab):
-    """(majority truth part, purity, node count) per segment."""
-    out = []
-    for s in seg.segments:
-        c = np.bincount(lab[s.nodes], minlength=7)
-        out.append((int(np.argmax(c)), c.max() / c.sum(), s.nodes.size))
-    return out
-
-
 @pytest.mark.parametrize("pose", ["a_pose", "reach_up"])
 def test_a_leg_cut_back_by_z_is_re_decided_by_solids(shapes, pose):
     _, _, lab = shapes.synth_body(pose, 0.02, 2, OFF)
@@ -45,7 +36,7 @@ def test_a_leg_cut_back_by_z_is_re_decided_by_solids(shapes, pose):
     for c in forks:
         assert c not in legs_off  # the gate read after O skips the continued legs
         assert legs_on.get(c, 0) >= 20, on.info["junction_solids"]
-    p_on, p_off = _parts(on, lab), _parts(off, lab)
+    p_on, p_off = shapes.part_purities(on, lab), shapes.part_purities(off, lab)
     trunk_on = [q[1] for q in p_on if q[0] == 1]
     trunk_off = [q[1] for q in p_off if q[0] == 1]
     assert len(trunk_on) == 1 and trunk_on[0] >= 0.95 > trunk_off[0], (p_on, p_off)
@@ -64,8 +55,8 @@ def test_a_small_cut_leaves_a_leg_that_reached_the_hip_as_it_was(shapes):
     off = shapes.segment_body("a_pose", 0.02, 3, NO_GATE)
     assert np.array_equal(on.segment_id, off.segment_id)
     every = shapes.segment_body("a_pose", 0.02, 3, replace(GATE, junction_gate_min_cut=0.0))
-    legs = [q[1] for q in _parts(every, lab) if q[0] in (5, 6)]
-    assert min(legs) < 0.95 <= min(q[1] for q in _parts(on, lab) if q[0] in (5, 6))
+    legs = [q[1] for q in shapes.part_purities(every, lab) if q[0] in (5, 6)]
+    assert min(legs) < 0.95 <= min(q[1] for q in shapes.part_purities(on, lab) if q[0] in (5, 6))
 
 
 def test_a_slanted_leg_keeps_a_wider_tube_past_z_cut():

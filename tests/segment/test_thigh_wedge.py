@@ -16,20 +16,11 @@ SIDE = SegmentParams()
 OFF = SegmentParams(junction_side_factor=1.0)
 
 
-def _parts(seg, lab):
-    """(majority truth part, purity, node count) per segment."""
-    out = []
-    for s in seg.segments:
-        c = np.bincount(lab[s.nodes], minlength=7)
-        out.append((int(np.argmax(c)), c.max() / c.sum(), s.nodes.size))
-    return out
-
-
 def test_the_swinging_thighs_top_leaves_the_trunk(shapes):
     _, _, lab = shapes.synth_body("walk", 0.02, None)
     on = shapes.segment_body("walk", 0.02, None, SIDE)
     off = shapes.segment_body("walk", 0.02, None, OFF)
-    p_on, p_off = _parts(on, lab), _parts(off, lab)
+    p_on, p_off = shapes.part_purities(on, lab), shapes.part_purities(off, lab)
     assert sorted(q[0] for q in p_on) == [1, 2, 3, 4, 5, 6]
     trunk_on = [q for q in p_on if q[0] == 1]
     trunk_off = [q for q in p_off if q[0] == 1]
