@@ -116,11 +116,13 @@ def test_t_pose_unchanged_and_aligned_walk_nearly(shapes):
 def test_walk_s3_off_the_lattice_arms_stay_pressed(shapes):
     # upper_arm_keep_pressed: after its first claim arm 4's free stretch measures it "thick" (R 2.17 -> 2.31,
     # over 0.45 of the body's inscribed radius) and AA stops; kept an arm, the later passes give the trunk's
-    # 0.948 -> 0.969 (arm 4's rind, 59 voxels, out of it) with both arms >= 0.95
+    # 0.948 -> 0.969 (arm 4's rind, 59 voxels, out of it) with both arms >= 0.95. Since AG (junction_side_factor)
+    # the legs' tops leave the trunk too: 0.950 -> 0.972
     _, _, lab = shapes.synth_body("walk", 0.02, 3, SHIFT)
     keep = shapes.segment_body("walk", 0.02, 3, SegmentParams(upper_arm_keep_pressed=True), SHIFT)
     base = shapes.segment_body("walk", 0.02, 3, SegmentParams(upper_arm_keep_pressed=False), SHIFT)
-    assert _trunk(base, lab) < 0.95 <= _trunk(keep, lab), (_trunk(base, lab), _trunk(keep, lab))
+    assert _trunk(keep, lab) >= 0.95 and _trunk(keep, lab) >= _trunk(base, lab) + 0.015, (_trunk(base, lab),
+                                                                                           _trunk(keep, lab))
     for arm in (3, 4):
         assert _arm(keep, lab, arm)[0] >= 0.95 and _arm(keep, lab, arm)[1] >= _arm(base, lab, arm)[1], arm
     assert np.array_equal(_ids(keep), _ids(base))
