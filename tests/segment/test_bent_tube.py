@@ -18,6 +18,16 @@ def _leg(shapes, seg, lab, part):
     return size, purity
 
 
+def _assert_six_chains(shapes, seg, lab, trunk_floor):
+    """Six chains, one per part, limbs >= 0.95 and the trunk >= trunk_floor; every limb chain Type 1 and joined."""
+    table = shapes.purity_table(seg, lab)
+    assert len(seg.segments) == 6 and sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
+    assert all(t[3] >= (0.95 if t[2] != 1 else trunk_floor) for t in table), table
+    for s in seg.segments:
+        if np.bincount(lab[s.nodes]).argmax() != 1:
+            assert s.seg_type == 1
+            assert any(s.segment_id in (c.a.segment_id, c.b.segment_id) for c in seg.end_graph.connections)
+
 def test_shank_stopped_at_the_knee_is_grown_up_the_thigh(shapes):
     assert not SegmentParams().bent_tube  # off by default (docstring: the standard suite end to end)
     # run, random_subject(1): leg 6's chain is the shank (579 of 1405 voxels, knee bent ~75 deg); the thigh's
@@ -42,13 +52,7 @@ def test_run_s1_gives_six_pure_chains_with_the_neck_split(shapes):
     # trunk 0.932; without Y the trunk is 0.788 and leg 5's chain has no end-graph join
     idx, pts, lab = shapes.synth_body("run", 0.02, 1)
     seg = shapes.segment_body("run", 0.02, 1, NECK)
-    table = shapes.purity_table(seg, lab)
-    assert len(seg.segments) == 6 and sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
-    assert all(t[3] >= (0.95 if t[2] != 1 else 0.89) for t in table), table
-    for s in seg.segments:
-        if np.bincount(lab[s.nodes]).argmax() != 1:
-            assert s.seg_type == 1
-            assert any(s.segment_id in (c.a.segment_id, c.b.segment_id) for c in seg.end_graph.connections)
+    _assert_six_chains(shapes, seg, lab, 0.89)
     off = shapes.segment_body("run", 0.02, 1, SegmentParams(thin_part_neck_conductance=0.001, bent_tube=False))
     assert shapes.chains_by_label(off, lab)[1][1] < 0.89
 
@@ -90,13 +94,7 @@ def test_run_s1_off_the_lattice_gives_six_pure_chains(shapes):
     off = shapes.segment_body("run", 0.02, 1, OFF, pos)
     assert shapes.chains_by_label(off, lab)[1][1] < 0.87
     seg = shapes.segment_body("run", 0.02, 1, ON, pos)
-    table = shapes.purity_table(seg, lab)
-    assert len(seg.segments) == 6 and sorted(t[2] for t in table) == [1, 2, 3, 4, 5, 6], table
-    assert all(t[3] >= (0.95 if t[2] != 1 else 0.87) for t in table), table
-    for s in seg.segments:
-        if np.bincount(lab[s.nodes]).argmax() != 1:
-            assert s.seg_type == 1
-            assert any(s.segment_id in (c.a.segment_id, c.b.segment_id) for c in seg.end_graph.connections)
+    _assert_six_chains(shapes, seg, lab, 0.87)
     size, purity = _leg(shapes, seg, lab, 6)
     assert size * purity >= 0.9 * np.sum(lab == 6), (size, purity)
 
